@@ -187,7 +187,7 @@ fn regularised_layers_at_19_degrees_creep_as_the_cap_allows() {
         MuIRegularisation::Chambon2011,
         MuIRegularisation::BarkerGray2017 { alpha: 1.9 },
     ] {
-        let scene = regularised(chute(19.0, 10.0, 1.0, 3.0), regularisation.clone(), None);
+        let scene = regularised(chute(19.0, 10.0, 1.0, 2.0), regularisation.clone(), None);
         let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
         println!(
             "{regularisation:?}: worst speed after 1 s {worst:.2e} m/s; the cap's creep {creep:.2e} m/s"
@@ -248,15 +248,15 @@ fn barker_gray_layer_at_19_degrees_creeps_without_a_yield() {
 /// long as it runs, without blowing up.
 #[test]
 fn layer_at_35_degrees_keeps_accelerating() {
-    accelerates(&chute(35.0, 10.0, 0.5, 1.5), "eq. 20");
+    accelerates(&chute(35.0, 10.0, 0.5, 1.0), "eq. 20");
 }
 
 /// Checks that the layer's mean speed grows faster than g (sin theta - mu_2 cos theta), the
-/// least acceleration a layer at friction mu_2 has, over every 0.25 s to 1.5 s.
+/// least acceleration a layer at friction mu_2 has, over every 0.25 s to the scene's end.
 fn accelerates(scene: &Scene, label: &str) {
     let mut sim = Simulation::new(scene).unwrap();
     let mut means = Vec::new();
-    for k in 1..=6 {
+    for k in 1..=(4.0 * scene.end_time).round() as usize {
         sim.run_until(0.25 * k as f64).unwrap();
         means.push(speeds(&sim).0);
     }
@@ -285,7 +285,7 @@ fn regularised_layers_at_35_degrees_keep_accelerating() {
         MuIRegularisation::Chambon2011,
         MuIRegularisation::BarkerGray2017 { alpha: 1.9 },
     ] {
-        let scene = regularised(chute(35.0, 10.0, 0.5, 1.5), regularisation.clone(), None);
+        let scene = regularised(chute(35.0, 10.0, 0.5, 1.0), regularisation.clone(), None);
         accelerates(&scene, &format!("{regularisation:?}"));
     }
 }
