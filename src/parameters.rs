@@ -1,7 +1,7 @@
 //! Resources shared by the systems: the solver's constants and the clock.
 
 use crate::kernel::LatticeConstants;
-use crate::scene::{NumberDensity, PressureGradient, Scene, SoundSpeed, TimeStep, ViscousTerm};
+use crate::scene::{NumberDensity, PressureGradient, Scene, SoundSpeed, TimeStep, ViscousTerm, WallModel};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -31,6 +31,8 @@ pub struct SolverParameters {
     pub viscous_term: ViscousTerm,
     /// Where the equation of state takes its number density from.
     pub number_density: NumberDensity,
+    /// Whether boundary particles hold a stress of their own (`WallModel::Extrapolated`).
+    pub walls_hold_stress: bool,
     /// Domain corners (m).
     pub domain_min: DVec2,
     pub domain_max: DVec2,
@@ -66,6 +68,7 @@ impl SolverParameters {
             pressure_gradient: scene.solver.pressure_gradient,
             viscous_term: scene.solver.viscous_term.clone(),
             number_density: scene.solver.density.clone(),
+            walls_hold_stress: scene.solver.walls == WallModel::Extrapolated,
             domain_min: DVec2::new(scene.domain.min.0, scene.domain.min.1),
             domain_max: DVec2::new(scene.domain.max.0, scene.domain.max.1),
             period_x: scene

@@ -487,6 +487,28 @@ pub struct Solver {
     /// Time integration of the stress divergence in the predictor. Default: `Explicit`.
     #[serde(default)]
     pub viscous_term: ViscousTerm,
+    /// Where wall and ghost particles take their pressure from, and whether they hold a
+    /// stress of their own. Default: `Continuity`.
+    #[serde(default)]
+    pub walls: WallModel,
+}
+
+/// How wall and ghost particles take part in pressure and stress (physics.md, "Free surface
+/// and walls").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum WallModel {
+    /// Boundary particles carry the pressure of their own density (the continuity density
+    /// where the scene integrates it, as DualSPHysics' dynamic boundaries), and at a wall
+    /// the viscous term uses the material particle's own viscosity.
+    #[default]
+    Continuity,
+    /// Boundary particles carry the material's pressure extrapolated to them with its
+    /// hydrostatic part (Adami, Hu & Adams 2012), and hold a stress: the rheology evaluates
+    /// them at that pressure and their own strain rate, and wall pairs take the mean
+    /// viscosity, as material pairs do (the thesis, section 2.2). The bed's friction is then
+    /// mu times the load it carries, which a thin front whose own pressure is zero lacks.
+    Extrapolated,
 }
 
 /// How the predictor integrates the stress divergence (physics.md, "Time step").

@@ -9,7 +9,7 @@ use crate::particles::{
     Viscosities, WallOffsets, WallParents,
 };
 use crate::recording::{PointFields, Recorder};
-use crate::scene::{DepthProfileSpec, NumberDensity, Probe, Scene, TimeStep, ViscousTerm};
+use crate::scene::{DepthProfileSpec, NumberDensity, Probe, Scene, TimeStep, ViscousTerm, WallModel};
 use crate::schedule::{Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
 use crate::systems::output::bottom_pressure::{self, BottomPressure, BottomPressures};
@@ -170,6 +170,15 @@ impl Simulation {
             pressure::free_surface::tag_free_surface,
         );
         step.add(Stage::Pressure, "pressure", pressure::equation_of_state::pressure);
+        let has_boundaries = !scene.walls.is_empty() || !scene.gates.is_empty();
+        if scene.solver.walls == WallModel::Extrapolated && has_boundaries {
+            world.insert_resource(pressure::wall_pressure::WallPressureScratch::default());
+            step.add(
+                Stage::Pressure,
+                "wall pressure",
+                pressure::wall_pressure::extrapolate_wall_pressure,
+            );
+        }
         step.add(Stage::Corrector, "corrector", motion::corrector::correct);
         if let Some(collision) = &scene.solver.collision {
             world.insert_resource(motion::collision::CollisionModel(collision.clone()));

@@ -14,10 +14,10 @@ const DENSITY: f64 = 2500.0;
 const GRAVITY: f64 = 9.81;
 
 // Measured on this code at a = 1 (`mechanical_energy_of_a_coarse_collapse` prints them).
-const PEAK_KINETIC: f64 = 0.18878;
-const PEAK_TIME: f64 = 0.3;
-const RELEASED: f64 = 0.55989;
-const DISSIPATED: f64 = 0.37111;
+const PEAK_KINETIC: f64 = 0.06439;
+const PEAK_TIME: f64 = 0.06;
+const RELEASED: f64 = 0.32841;
+const DISSIPATED: f64 = 0.32834;
 
 /// The column of aspect ratio `a` on a 0.5 m plate whose far end is an outlet (a grain
 /// reaching it leaves instead of stopping the run), run to `end_time`.
@@ -37,7 +37,12 @@ fn column(a: f64, end_time: f64) -> Scene {
         release: Remove(at: 0.0),
     )],
     outlet: Some(0.49),
-    solver: Solver(sound_speed: Fixed(10.0), viscous_term: Implicit(), density: Continuity()),
+    solver: Solver(
+        sound_speed: Fixed(10.0),
+        viscous_term: Implicit(),
+        density: Continuity(),
+        walls: Extrapolated,
+    ),
     end_time: {end_time},
     probes: [Runout(name: "runout", every: 0.01)],
 )"#
@@ -59,14 +64,14 @@ fn run(scene: &Scene) -> (RunoutSummary, Vec<(f64, f64, f64)>) {
     (runout_summary(probe).unwrap(), energies)
 }
 
-/// Kinetic, potential and dissipated energy of the a = 1 column over its first 0.3 s, the
-/// collapse and most of the spreading (the kinetic energy still grows at 0.3 s: the material
-/// does not come to rest, README, Status). E_p(0) is the lattice's exactly (the cell centres'
+/// Kinetic, potential and dissipated energy of the a = 1 column over its first 0.3 s: the
+/// collapse, the spreading and the rest (by 0.3 s nearly all the released energy is
+/// dissipated). E_p(0) is the lattice's exactly (the cell centres'
 /// mean height is H / 2). The regression values are this code's (bit-identical on any thread
-/// count). The 1 % bands let through a change of the arithmetic's order: a plate 0.26 m long
-/// instead of 0.5 m (another grid, another particle order) moved the kinetic energy at 0.3 s
-/// by 0.003 %. They catch a change of the physics: mu_s 5 % higher (0.40095) lowers the
-/// kinetic energy at 0.3 s by 3.8 % and the potential energy released by 1.4 %.
+/// count). The 1 % bands catch a change of the physics: mu_s 5 % higher (0.40095) lowers the
+/// peak kinetic energy by 3.2 % and the energy dissipated by 0.3 s by 2.9 % (measured with
+/// the walls of `WallModel::Extrapolated`; with the continuity walls a plate 0.26 m long
+/// instead of 0.5 m, another particle order, moved the kinetic energy by 0.003 %).
 #[test]
 fn mechanical_energy_of_a_coarse_collapse() {
     let scene = column(1.0, 0.3);
@@ -123,7 +128,7 @@ fn lube_runout(a: f64) -> f64 {
 /// cone). At 1 s, 7 tau_c of the a = 2 column: the columns of these experiments stop within
 /// about 3 tau_c.
 #[test]
-#[ignore = "not met: neither column comes to rest by 1 s (E_k at 1 s is 99 % of its peak at a = 0.5, 18 % at a = 2); the heights are as required: a = 0.5 keeps 0.907 H_0, a = 2 falls to 0.276 H_0 (README, Status)"]
+#[ignore = "slow (6 minutes on 2 cores); passes: a = 0.5 keeps 1.000 H_0, a = 2 falls to 0.593 H_0, both at rest by 1 s (README, Status)"]
 fn deposits_follow_the_aspect_ratio_regimes() {
     let (low, _) = run(&column(0.5, 1.0));
     let (high, _) = run(&column(2.0, 1.0));

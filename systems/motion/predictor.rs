@@ -35,8 +35,9 @@ pub fn predict(
     let operator = viscosities
         .as_deref()
         .zip(wall_offsets.as_deref())
-        .map(|(eta, offsets)| {
-            ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.re)
+        .map(|(eta, offsets)| ViscousOperator {
+            walls_hold_stress: params.walls_hold_stress,
+            ..ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.re)
         });
     explicit_accelerations(
         &params,
@@ -70,14 +71,17 @@ pub fn predict_implicit(
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
 ) {
-    let operator = ViscousOperator::new(
-        &grid,
-        &positions,
-        &viscosities,
-        &kinds,
-        &wall_offsets,
-        params.lattice.re,
-    );
+    let operator = ViscousOperator {
+        walls_hold_stress: params.walls_hold_stress,
+        ..ViscousOperator::new(
+            &grid,
+            &positions,
+            &viscosities,
+            &kinds,
+            &wall_offsets,
+            params.lattice.re,
+        )
+    };
     explicit_accelerations(&params, &kinds, Some(&operator), &velocities, &mut accelerations);
     let c = params.lattice.laplacian_coefficient() * clock.dt / params.density;
     let (iterations, residual) =

@@ -12,7 +12,8 @@
 //!   to 3.7 m/s in 1.5 s (steady Bagnold surface speed 0.42 m/s); the arithmetic mean holds it
 //!   within 8 % of Bagnold.
 //! - With a wall or ghost particle j, eta_ij = beta_ij eta_i: the material particle's own
-//!   viscosity (a boundary particle has no rheology of its own), times the no-slip factor
+//!   viscosity (a boundary particle has no rheology of its own), or beta_ij (eta_i + eta_j) / 2
+//!   where walls hold a stress (`WallModel::Extrapolated`), times the no-slip factor
 //!   beta of Morris, Fox & Zhu (1997), which makes j stand for the velocity extrapolated
 //!   linearly through the wall line, v_j = v_w - (d_j / d_i)(v_i - v_w), d the distances to
 //!   the line: beta = 1 + d_j / d_i, capped at `MAX_NO_SLIP_FACTOR`. With beta = 1 (walls at
@@ -81,6 +82,9 @@ pub struct ViscousOperator<'a> {
     pub wall_offsets: &'a [DVec2],
     /// Support radius r_e (m).
     pub re: f64,
+    /// Whether boundary particles hold a viscosity of their own (`WallModel::Extrapolated`);
+    /// false from [`ViscousOperator::new`].
+    pub walls_hold_stress: bool,
 }
 
 impl<'a> ViscousOperator<'a> {
@@ -99,6 +103,7 @@ impl<'a> ViscousOperator<'a> {
             kinds,
             wall_offsets,
             re,
+            walls_hold_stress: false,
         }
     }
 
@@ -111,6 +116,9 @@ impl<'a> ViscousOperator<'a> {
             .for_each_neighbour(i, self.positions[i], self.positions, |j, rij, r2| {
                 let eta_ij = match self.kinds[j] {
                     Kind::Material => 0.5 * (eta_i + self.eta[j]),
+                    _ if self.walls_hold_stress => {
+                        0.5 * (eta_i + self.eta[j]) * no_slip_factor(rij, self.wall_offsets[j])
+                    }
                     _ => eta_i * no_slip_factor(rij, self.wall_offsets[j]),
                 };
                 let w = eta_ij * weight(r2.sqrt(), self.re);

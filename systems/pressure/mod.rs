@@ -4,3 +4,4 @@ pub mod continuity;
 pub mod density;
 pub mod equation_of_state;
 pub mod free_surface;
+pub mod wall_pressure;

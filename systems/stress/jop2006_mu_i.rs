@@ -9,12 +9,14 @@
 //! and takes the cap. The friction factor mu = |tau| / p and the regime follow; where p <= 0
 //! the friction factor is the I -> infinity limit mu_2 if the particle shears (gaseous),
 //! and 0 if it does not.
-//! Only material particles are evaluated: at a wall the viscous operator uses the material
-//! particle's own viscosity.
+//! Only material particles are evaluated, and at a wall the viscous operator uses the
+//! material particle's own viscosity, unless walls hold a stress (`WallModel::Extrapolated`):
+//! then boundary particles are evaluated too, at their extrapolated pressure.
 //!
-//! Reads: MuIRheology, Kinds, Pressures (p^k, from the previous step), StrainRates. Writes:
+//! Reads: MuIRheology, SolverParameters, Kinds, Pressures (p^k, from the previous step), StrainRates. Writes:
 //! Viscosities, FrictionFactors, InertialNumbers, FlowRegimes (material particles).
 
+use crate::parameters::SolverParameters;
 use crate::particles::{
     FlowRegimes, FrictionFactors, InertialNumbers, Kind, Kinds, Pressures, Regime, StrainRates,
     SymmetricTensor, Viscosities,
@@ -146,6 +148,7 @@ impl GranularLaw for MuIRheology {
 
 pub fn mu_i_stress<L: GranularLaw>(
     rheology: Res<L>,
+    params: Res<SolverParameters>,
     kinds: Res<Kinds>,
     pressures: Res<Pressures>,
     strain_rates: Res<StrainRates>,
@@ -156,6 +159,7 @@ pub fn mu_i_stress<L: GranularLaw>(
 ) {
     write_states(
         &kinds,
+        params.walls_hold_stress,
         &pressures,
         &strain_rates,
         &mut viscosities,
@@ -166,10 +170,12 @@ pub fn mu_i_stress<L: GranularLaw>(
     );
 }
 
-/// Writes `state(p, |eps|)` of every material particle into the granular columns: the
-/// per-particle loop of [`mu_i_stress`].
+/// Writes `state(p, |eps|)` of every material particle (and boundary particle, with
+/// `walls_hold_stress`) into the granular columns: the per-particle loop of [`mu_i_stress`].
+#[allow(clippy::too_many_arguments)]
 fn write_states(
     kinds: &[Kind],
+    walls_hold_stress: bool,
     pressures: &[f64],
     strain_rates: &[SymmetricTensor],
     viscosities: &mut [f64],
@@ -186,7 +192,7 @@ fn write_states(
         .enumerate()
         .with_min_len(CHUNK)
         .for_each(|(i, (((eta, mu), inertial), regime))| {
-            if kinds[i] != Kind::Material {
+            if kinds[i] != Kind::Material && !walls_hold_stress {
                 return;
             }
             let state = state(pressures[i], strain_rates[i].norm());

@@ -13,6 +13,7 @@ pub mod newtonian;
 pub mod papanastasiou1987_bingham;
 pub mod strain_rate;
 
+use crate::parameters::SolverParameters;
 use crate::particles::{
     ColumnRegistry, FlowRegimes, FrictionFactors, InertialNumbers, Kind, Kinds, Regime, StrainRates,
     SymmetricTensor, Viscosities,
@@ -145,11 +146,13 @@ pub trait ShearRateLaw: Resource {
 }
 
 /// The stress slot of a [`ShearRateLaw`]: eta = law(|eps|) on every material particle (at a
-/// wall the viscous operator uses the material particle's own viscosity).
+/// wall the viscous operator uses the material particle's own viscosity), and on boundary
+/// particles too where walls hold a stress (`WallModel::Extrapolated`).
 ///
-/// Reads: L, Kinds, StrainRates. Writes: Viscosities (material particles).
+/// Reads: L, SolverParameters, Kinds, StrainRates. Writes: Viscosities.
 pub fn shear_rate_stress<L: ShearRateLaw>(
     law: Res<L>,
+    params: Res<SolverParameters>,
     kinds: Res<Kinds>,
     strain_rates: Res<StrainRates>,
     mut viscosities: ResMut<Viscosities>,
@@ -159,7 +162,7 @@ pub fn shear_rate_stress<L: ShearRateLaw>(
         .enumerate()
         .with_min_len(CHUNK)
         .for_each(|(i, eta)| {
-            if kinds[i] == Kind::Material {
+            if kinds[i] == Kind::Material || params.walls_hold_stress {
                 *eta = law.viscosity(strain_rates[i].norm());
             }
         });

@@ -15,11 +15,12 @@
 //! eta = mu p / |eps| doubled there (measured on the periodic chute at H/DL = 10: the layer
 //! ran at 0.30 m/s against Bagnold's 0.41, mu 0.41 at the bed against tan theta = 0.456; with
 //! the extrapolation mu = 0.458-0.465 through the lower 80 %). Only material particles get a
-//! strain rate: the viscous operator passes the wall's shear to the flow with the material
-//! particle's own viscosity.
+//! strain rate, unless walls hold a stress (`WallModel::Extrapolated`): then a boundary
+//! particle gets one too, from its neighbours' velocities as they are (the no-slip
+//! extrapolation is the material's view of the wall).
 //!
 //! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, WallOffsets. Writes:
-//! StrainRates (material particles).
+//! StrainRates (material particles, and boundary particles where walls hold a stress).
 
 use crate::grid::NeighbourGrid;
 use crate::kernel::{DIMENSIONS, weight};
@@ -52,7 +53,8 @@ pub fn strain_rate(
         .enumerate()
         .with_min_len(CHUNK)
         .for_each(|(i, eps)| {
-            if kinds[i] != Kind::Material {
+            let boundary = kinds[i] != Kind::Material;
+            if boundary && !params.walls_hold_stress {
                 return;
             }
             let ui = velocities[i];
@@ -61,6 +63,7 @@ pub fn strain_rate(
                 let w = weight(r2.sqrt(), re) / r2;
                 let du = match kinds[j] {
                     Kind::Material => velocities[j] - ui,
+                    _ if boundary => velocities[j] - ui,
                     _ => (velocities[j] - ui) * no_slip_factor(rij, wall_offsets[j]),
                 };
                 // Column b of an outer product a (x) r is a * r_b.

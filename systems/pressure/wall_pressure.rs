@@ -1,0 +1,69 @@
+//! Wall pressure extrapolated from the material (`WallModel::Extrapolated`; Adami, Hu &
+//! Adams 2012, J. Comput. Phys. 231, eq. 27), for every wall and ghost particle i with
+//! material neighbours j:
+//!   p_i = max(0, [sum_j p_j w_ij + rho (g - a_i) . sum_j (r_i - r_j) w_ij] / sum_j w_ij),
+//! zero without material neighbours. Walls are at rest or move at a gate's constant speed,
+//! so a_i = 0. Runs after the equation of state, whose boundary pressures it replaces.
+//!
+//! Why: a boundary particle that integrates the continuity density (DualSPHysics' dynamic
+//! boundaries) keeps the compression of every impact and every passing front. Measured on
+//! the column collapse at t = 0.3 s: plate particles at 3.3 kPa under a front one particle
+//! thick (its weight is 60 Pa), which floated 2 DL above the wall row at p = 0 and slid on
+//! at 1.5 m/s. The extrapolated pressure is the load the bed carries, and with
+//! `walls_hold_stress` it is also the pressure of the bed's friction. The hydrostatic water
+//! column keeps the continuity walls: with these it moved at 1.2e-3 m/s after settling,
+//! above its 1e-3 sqrt(g H) bound (a pressure copied onto the walls is not derived from an
+//! energy of the densities: `equation_of_state.rs`).
+//!
+//! Reads: SolverParameters, NeighbourGrid, Kinds, Positions. Writes: Pressures (of boundary
+//! particles), WallPressureScratch.
+
+use crate::grid::NeighbourGrid;
+use crate::kernel::weight;
+use crate::parameters::SolverParameters;
+use crate::particles::{Kind, Kinds, Positions, Pressures};
+use crate::systems::CHUNK;
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+/// The extrapolated pressures while they are gathered (sized once).
+#[derive(Resource, Default)]
+pub struct WallPressureScratch(Vec<f64>);
+
+pub fn extrapolate_wall_pressure(
+    params: Res<SolverParameters>,
+    grid: Res<NeighbourGrid>,
+    kinds: Res<Kinds>,
+    positions: Res<Positions>,
+    mut pressures: ResMut<Pressures>,
+    mut scratch: ResMut<WallPressureScratch>,
+) {
+    let (re, rho_g) = (params.lattice.re, params.density * params.gravity);
+    let material = &pressures.0;
+    scratch.0.resize(material.len(), 0.0);
+    scratch
+        .0
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(CHUNK)
+        .for_each(|(i, p)| {
+            if kinds[i] == Kind::Material {
+                *p = material[i];
+                return;
+            }
+            let (mut sum, mut weights) = (0.0, 0.0);
+            grid.for_each_neighbour(i, positions[i], &positions, |j, rij, r2| {
+                if kinds[j] == Kind::Material {
+                    let w = weight(r2.sqrt(), re);
+                    sum += (material[j] - rho_g.dot(rij)) * w;
+                    weights += w;
+                }
+            });
+            *p = if weights > 0.0 {
+                (sum / weights).max(0.0)
+            } else {
+                0.0
+            };
+        });
+    std::mem::swap(&mut pressures.0, &mut scratch.0);
+}
