@@ -189,6 +189,48 @@ pub enum Probe {
         #[serde(default = "defaults::stop_fraction")]
         stop_fraction: f64,
     },
+    /// Images of the particles coloured by a field at given times, drawn after the run from
+    /// the recording, which gets a frame at each of the times (the adaptive step lands on
+    /// them): one PNG per time and field, `<name>_<field>_<k>.png` (k the time's index), with
+    /// the field, its unit and the time above, a colour bar (a legend of the regimes and their
+    /// thresholds for `Regime`) and the walls in grey. The thesis's velocity fields (figure
+    /// 17) are these at 0.6 .. 3.5 tau_c.
+    Fields {
+        /// File stem prefix of the probe's images.
+        name: String,
+        /// Times (s), as for `VerticalSection`; each image shows the first frame at or after
+        /// its time.
+        times: Vec<f64>,
+        /// The fields drawn, one image each per time; at least one, each once.
+        fields: Vec<ParticleField>,
+        /// The region drawn, `Some((lower_left, upper_right))` (m). Default: `None`, the box
+        /// around every recorded particle, walls included.
+        #[serde(default)]
+        view: Option<(Point, Point)>,
+    },
+}
+
+/// A field that a `Fields` probe draws over the particles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ParticleField {
+    /// Speed |u| (m/s).
+    Speed,
+    /// Pressure p (Pa).
+    Pressure,
+    /// Flow regime from the friction factor mu = |tau| / p (physics.md, "mu(I) rheology"):
+    /// quasi-static, dense or gaseous; mu(I) scenes only.
+    Regime,
+}
+
+impl ParticleField {
+    /// The recorded point field it draws (`src/recording.rs`).
+    pub fn point_field(self) -> &'static str {
+        match self {
+            ParticleField::Speed => "speed",
+            ParticleField::Pressure => "pressure",
+            ParticleField::Regime => "regime",
+        }
+    }
 }
 
 impl Probe {
@@ -199,7 +241,8 @@ impl Probe {
             | Probe::VerticalSection { name, .. }
             | Probe::SurfaceProfile { name, .. }
             | Probe::BottomPressure { name, .. }
-            | Probe::Runout { name, .. } => name,
+            | Probe::Runout { name, .. }
+            | Probe::Fields { name, .. } => name,
         }
     }
 }
@@ -1256,6 +1299,43 @@ impl Scene {
                         return fail(
                             &field("stop_fraction"),
                             format!("must lie in (0, 1), got {stop_fraction}"),
+                        );
+                    }
+                }
+                Probe::Fields {
+                    times, fields, view, ..
+                } => {
+                    check_times(times)?;
+                    if fields.is_empty() {
+                        return fail(&field("fields"), "must name one field or more".into());
+                    }
+                    for (f, &drawn) in fields.iter().enumerate() {
+                        let at = field(&format!("fields[{f}]"));
+                        if fields[..f].contains(&drawn) {
+                            return fail(
+                                &at,
+                                format!("{drawn:?} is listed twice (their images would clash)"),
+                            );
+                        }
+                        if drawn == ParticleField::Regime
+                            && !matches!(self.material.rheology, Rheology::MuI { .. })
+                        {
+                            return fail(
+                                &at,
+                                "the scene has no flow regime: Regime needs the MuI rheology".into(),
+                            );
+                        }
+                    }
+                    if let Some((lo, hi)) = view
+                        && !([lo.0, lo.1, hi.0, hi.1].iter().all(|v| v.is_finite())
+                            && hi.0 > lo.0
+                            && hi.1 > lo.1)
+                    {
+                        return fail(
+                            &field("view"),
+                            format!(
+                                "must be ((x0, y0), (x1, y1)), finite, with x1 > x0 and y1 > y0, got ({lo:?}, {hi:?})"
+                            ),
                         );
                     }
                 }

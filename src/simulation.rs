@@ -46,6 +46,9 @@ pub struct ProfileRow {
 pub struct Simulation {
     pub world: World,
     step: StepSchedule,
+    /// Times (s), ascending, at which a recording gets a frame besides its interval's: the
+    /// `Fields` probes', whose images are drawn from these frames.
+    probe_frame_times: Vec<f64>,
 }
 
 impl Simulation {
@@ -222,7 +225,22 @@ impl Simulation {
         install_probes(scene, &params, &mut world, &mut step);
         world.insert_resource(params);
 
-        let mut sim = Self { world, step };
+        let mut probe_frame_times: Vec<f64> = scene
+            .probes
+            .iter()
+            .flat_map(|probe| match probe {
+                Probe::Fields { times, .. } => times.as_slice(),
+                _ => &[],
+            })
+            .copied()
+            .collect();
+        probe_frame_times.sort_by(f64::total_cmp);
+        probe_frame_times.dedup();
+        let mut sim = Self {
+            world,
+            step,
+            probe_frame_times,
+        };
         sim.evaluate_initial_state();
         Ok(sim)
     }
@@ -267,7 +285,7 @@ impl Simulation {
     }
 
     /// Records the current state into `recorder`, and from now on a frame every `interval`
-    /// of simulated time (s).
+    /// of simulated time (s) and at each time of the scene's `Fields` probes.
     ///
     /// # Panics
     ///
@@ -278,11 +296,11 @@ impl Simulation {
             self.point_fields(),
             "the recorder is created with the simulation's point fields"
         );
-        self.world.insert_resource(record::OutputClock {
+        self.world.insert_resource(record::OutputClock::new(
             interval,
-            next: self.time(),
-            last: None,
-        });
+            self.time(),
+            self.probe_frame_times.clone(),
+        ));
         self.attach_recorder(recorder);
         self.world
             .run_system_once(record::record_frame)
@@ -492,6 +510,8 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
                 scene.end_time,
                 params,
             )),
+            // Drawn after the run from the recording's frames: nothing to sample.
+            Probe::Fields { .. } => {}
         }
     }
     if !depth.is_empty() {

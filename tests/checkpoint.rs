@@ -149,7 +149,11 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     );
 
     let frames = recording::read_frames(&whole_path).unwrap();
-    assert_eq!(frames.len(), 15, "frames every 5 ms from 0 to 70 ms");
+    assert_eq!(
+        frames.len(),
+        17,
+        "frames every 5 ms from 0 to 70 ms and at the fields probe's 12.3 and 45.6 ms"
+    );
     assert!(
         recording::read_frames(&cut_path).unwrap() == frames,
         "the resumed recording's frames differ"
@@ -178,7 +182,10 @@ fn a_damaged_or_foreign_checkpoint_is_refused() {
     let mut newer = bytes.clone();
     newer[8] += 1;
     let error = Checkpoint::from_bytes(&newer).err().unwrap();
-    assert!(error.contains("format 2"), "{error}");
+    assert!(
+        error.contains(&format!("reads format {}", talus::checkpoint::FORMAT_VERSION)),
+        "{error}"
+    );
 
     let error = Checkpoint::from_bytes(b"not a checkpoint at all").err().unwrap();
     assert!(error.contains("not a talus checkpoint"), "{error}");

@@ -100,7 +100,11 @@ fn reference() -> Vec<(f64, Vec<recording::Point>)> {
             );
             assert!(!out.join("INCOMPLETE").exists());
             let frames = frames(&out);
-            assert_eq!(frames.len(), 25, "frames every 5 ms from 0 to 120 ms");
+            assert_eq!(
+                frames.len(),
+                27,
+                "frames every 5 ms from 0 to 120 ms and at the fields probe's 12.3 and 45.6 ms"
+            );
             frames
         })
         .clone()

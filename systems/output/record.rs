@@ -1,4 +1,5 @@
-//! Recording: at every output time, one particle frame (position, speed, pressure, kind, and
+//! Recording: at every output time, and at each time of a `Fields` probe (whose images are
+//! drawn from these frames after the run), one particle frame (position, speed, pressure, kind, and
 //! with the mu(I) rheology the friction factor, inertial number and regime) and one set of
 //! scalars (kinetic energy, maximum speed, maximum density error, particle counts, and the last
 //! implicit viscous solve's CG iterations and residual) into the MCAP recording
@@ -27,16 +28,57 @@ use serde::{Deserialize, Serialize};
 pub struct OutputClock {
     /// Time between frames (s).
     pub interval: f64,
-    /// Time of the next frame (s).
+    /// Time of the next frame of the interval (s).
     pub next: f64,
+    /// Times (s), ascending, that get a frame besides the interval's: the `Fields` probes'.
+    pub probe_times: Vec<f64>,
+    /// How many of `probe_times` are passed.
+    pub probes_passed: usize,
     /// Time of the last frame written (s), if any.
     pub last: Option<f64>,
 }
 
 impl OutputClock {
+    /// A clock whose first frame is due at `start`, then every `interval` and at each of
+    /// `probe_times` (ascending).
+    pub fn new(interval: f64, start: f64, probe_times: Vec<f64>) -> Self {
+        Self {
+            interval,
+            next: start,
+            probe_times,
+            probes_passed: 0,
+            last: None,
+        }
+    }
+
+    /// Time of the next frame (s), of the interval or of a probe.
+    pub fn next_frame(&self) -> f64 {
+        self.probe_times
+            .get(self.probes_passed)
+            .map_or(self.next, |&t| t.min(self.next))
+    }
+
     /// Whether a frame is due at `time` (within a relative tolerance of the interval).
     pub fn due(&self, time: f64) -> bool {
-        time >= self.next - 1e-9 * self.interval
+        self.passed(self.next_frame(), time)
+    }
+
+    fn passed(&self, at: f64, time: f64) -> bool {
+        time >= at - 1e-9 * self.interval
+    }
+
+    /// Moves past every frame time up to `time`, after a frame at `time`.
+    fn advance(&mut self, time: f64) {
+        while self.passed(self.next, time) {
+            self.next += self.interval;
+        }
+        while self
+            .probe_times
+            .get(self.probes_passed)
+            .is_some_and(|&t| self.passed(t, time))
+        {
+            self.probes_passed += 1;
+        }
     }
 }
 
@@ -144,7 +186,5 @@ pub fn record_frame(
         halt.0 = Some(format!("cannot write the recording: {e}"));
     }
     output.last = Some(clock.time);
-    while output.due(clock.time) {
-        output.next += output.interval;
-    }
+    output.advance(clock.time);
 }

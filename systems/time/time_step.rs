@@ -4,7 +4,8 @@
 //!   viscous          dt <= C_v rho DL^2 / eta_max    (explicit stress term only: the implicit
 //!                                                    one is unconditionally stable),
 //!   body force       dt <= C_f sqrt(DL / |g|),
-//! and no later than the next output or the end of the run. A fixed dt from the scene is
+//! and no later than the next output (a frame of the interval or a `Fields` probe's) or the
+//! end of the run. A fixed dt from the scene is
 //! checked against the same limits; breaking one raises a warning once.
 //!
 //! Reads: SolverParameters, Kinds, Velocities, Viscosities (if a rheology is scheduled),
@@ -89,7 +90,7 @@ pub fn choose_time_step(
     };
     let mut deadline = clock.stop_at;
     if let (Some(output), TimeStep::Adaptive) = (output, &params.time_step) {
-        deadline = deadline.min(output.next);
+        deadline = deadline.min(output.next_frame());
     }
     let remaining = deadline - clock.time;
     if remaining > 1e-6 * dt && remaining < dt {
