@@ -10,7 +10,7 @@
 
 use crate::plot::{Colours, ParticlePlot, render_particles};
 use crate::recording::{self, PointFrame, Scalars};
-use crate::scene::Scene;
+use crate::scene::{Rheology, Scene};
 use glam::DVec2;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -289,10 +289,8 @@ pub fn select_frames(frame_times: &[f64], times: Option<&[f64]>) -> Vec<usize> {
 }
 
 /// Renders the particle frames nearest to `times` (default: [`select_frames`]) of `recording`
-/// to `out/FIELD_NNNNN.png`, particles as discs of the recorded scene's particle spacing
-/// coloured by `field` (categories for `kind` and `regime`; the inertial number over
-/// [`INERTIAL_NUMBER_RANGE`]), walls in grey unless the field is `kind`. Returns the paths
-/// written with the time of each.
+/// to `out/FIELD_NNNNN.png` ([`render_frames`]). Returns the paths written with the time of
+/// each.
 pub fn png(
     recording: &Path,
     out: &Path,
@@ -303,7 +301,86 @@ pub fn png(
     let ron = recording::read_scene_ron(recording)
         .map_err(|e| e.to_string())?
         .ok_or_else(|| fail(&"no scene in the recording"))?;
-    let scene = Scene::parse(recording, &ron).map_err(|e| fail(&format!("its scene does not parse: {e}")))?;
+    // Read, not validated again: `talus run --until` records a scene whose end time may come
+    // before its probes' times.
+    let scene: Scene = ron::from_str(&ron).map_err(|e| fail(&format!("its scene does not parse: {e}")))?;
+    render_frames(&scene, recording, out, field, None, |frame_times| {
+        select_frames(frame_times, times)
+            .into_iter()
+            .map(|index| (index, frame_stem(field, index)))
+            .collect()
+    })
+}
+
+/// How far before a requested time a frame may lie and still count as at it: the
+/// recording's clock counts whole nanoseconds.
+const FRAME_TIME_TOLERANCE: f64 = 1e-9;
+
+/// The images of a `Fields` probe of `scene`: for each of `times` (ascending), the first
+/// frame of the run's `recording` at or after it, coloured by `field` and drawn over `view`
+/// (default: every particle), to `out/<stem>_<k>.png` ([`render_frames`]). Returns, per time,
+/// the path and the frame's time, or `None` for a time after the last frame (a run that
+/// stopped early).
+pub fn field_images(
+    scene: &Scene,
+    recording: &Path,
+    out: &Path,
+    stem: &str,
+    field: &str,
+    times: &[f64],
+    view: Option<(DVec2, DVec2)>,
+) -> Result<Vec<Option<(PathBuf, f64)>>, String> {
+    let mut reached = Vec::new();
+    let written = render_frames(scene, recording, out, field, view, |frame_times| {
+        times
+            .iter()
+            .enumerate()
+            .filter_map(|(k, &t)| {
+                let index = frame_times
+                    .iter()
+                    .position(|&frame| frame >= t - FRAME_TIME_TOLERANCE)?;
+                reached.push(k);
+                Some((index, format!("{stem}_{k}")))
+            })
+            .collect()
+    })?;
+    let mut images = vec![None; times.len()];
+    for (k, image) in reached.into_iter().zip(written) {
+        images[k] = Some(image);
+    }
+    Ok(images)
+}
+
+/// The regimes' names with their thresholds on the friction factor mu = |tau| / p
+/// (physics.md, "mu(I) rheology"; `jop2006_mu_i::MuI::regime`).
+fn regime_names(rheology: &Rheology) -> [String; 3] {
+    match rheology {
+        Rheology::MuI { mu_s, mu_2, .. } => [
+            format!("{}\nmu <= {mu_s:.3}", REGIMES[0]),
+            format!("{}\n{mu_s:.3} < mu < {mu_2:.3}", REGIMES[1]),
+            format!("{}\nmu >= {mu_2:.3}", REGIMES[2]),
+        ],
+        _ => REGIMES.map(String::from),
+    }
+}
+
+/// Renders frames of `recording`, a run of `scene`, to PNG images in `out`: `choose` picks,
+/// from the frames' times, the frames to draw and each one's file stem. Particles are discs
+/// of the scene's particle spacing coloured by `field` (categories for `kind` and `regime`,
+/// the regimes with their thresholds; the inertial number over [`INERTIAL_NUMBER_RANGE`]),
+/// walls in grey unless the field is `kind`, over `view` (default: every particle); the title
+/// names the scene, the field with its unit and the frame's time. Returns the paths written
+/// with the time of each, in the order chosen. A missing field is refused before `out` is
+/// made.
+fn render_frames(
+    scene: &Scene,
+    recording: &Path,
+    out: &Path,
+    field: &str,
+    view: Option<(DVec2, DVec2)>,
+    choose: impl FnOnce(&[f64]) -> Vec<(usize, String)>,
+) -> Result<Vec<(PathBuf, f64)>, String> {
+    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", recording.display());
     let recorded = recording::inspect(recording).map_err(|e| e.to_string())?;
     let names: Vec<&str> = recorded
         .channels
@@ -317,20 +394,25 @@ pub fn png(
     if frame_times.is_empty() {
         return Err(fail(&"no particle frames"));
     }
-    let selected = select_frames(&frame_times, times);
-    let colours = match field {
-        "kind" => Colours::Categories(&KINDS),
-        "regime" => Colours::Categories(&REGIMES),
-        "inertial_number" => Colours::Continuous {
-            range: Some(INERTIAL_NUMBER_RANGE),
-        },
-        _ => Colours::Continuous { range: None },
+    let chosen = choose(&frame_times);
+    let regimes = regime_names(&scene.material.rheology);
+    let regimes: Vec<&str> = regimes.iter().map(String::as_str).collect();
+    let (colours, key) = match field {
+        "kind" => (Colours::Categories(&KINDS), "kind".to_owned()),
+        "regime" => (Colours::Categories(&regimes), "regime\nmu = |tau| / p".to_owned()),
+        "inertial_number" => (
+            Colours::Continuous {
+                range: Some(INERTIAL_NUMBER_RANGE),
+            },
+            point_label(field),
+        ),
+        _ => (Colours::Continuous { range: None }, point_label(field)),
     };
     let label = point_label(field);
     create_dir(out)?;
-    let mut written = Vec::new();
+    let mut written = vec![None; chosen.len()];
     each_frame(recording, |index, frame| {
-        if selected.binary_search(&index).is_err() {
+        if chosen.iter().all(|(chosen, _)| *chosen != index) {
             return Ok(());
         }
         let names = frame.fields.names();
@@ -356,24 +438,26 @@ pub fn png(
                 walls.push(position);
             }
         }
-        let title = format!("{}: {label}, t = {:.3} s", scene.name, frame.time);
-        let path = out.join(format!("{}.png", frame_stem(field, index)));
-        render_particles(
-            &path,
-            &points,
-            &values,
-            &ParticlePlot {
-                title: &title,
-                label: &label,
-                colours,
-                diameter: scene.particle_spacing,
-                view: None,
-                width: PNG_WIDTH,
-                fixed: &walls,
-            },
-        )?;
-        written.push((path, frame.time));
+        let title = format!("{}: {label}, t = {:.4} s", scene.name, frame.time);
+        for (k, (_, stem)) in chosen.iter().enumerate().filter(|(_, (i, _))| *i == index) {
+            let path = out.join(format!("{stem}.png"));
+            render_particles(
+                &path,
+                &points,
+                &values,
+                &ParticlePlot {
+                    title: &title,
+                    label: &key,
+                    colours,
+                    diameter: scene.particle_spacing,
+                    view,
+                    width: PNG_WIDTH,
+                    fixed: &walls,
+                },
+            )?;
+            written[k] = Some((path, frame.time));
+        }
         Ok(())
     })?;
-    Ok(written)
+    Ok(written.into_iter().flatten().collect())
 }

@@ -532,7 +532,22 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
             Err(e) => eprintln!("talus: probe {}: {e}", probe.name),
         }
     }
-    match talus::report::write(scene, sim, &files, out) {
+    let fields = talus::probes::write_fields(scene, &out.join(RECORDING_FILE), out);
+    for probe in &fields {
+        match &probe.images {
+            Ok(images) => {
+                let drawn = images.iter().filter(|image| image.frame.is_some()).count();
+                eprintln!(
+                    "talus: fields {}: {drawn} of {} images in {}",
+                    probe.name,
+                    images.len(),
+                    out.display()
+                );
+            }
+            Err(e) => eprintln!("talus: fields {}: {e}", probe.name),
+        }
+    }
+    match talus::report::write(scene, sim, &files, &fields, out) {
         Ok(path) => eprintln!("talus: report {}", path.display()),
         Err(e) => eprintln!("talus: report: {e}"),
     }

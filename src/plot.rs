@@ -205,10 +205,20 @@ pub enum Colours<'a> {
     /// Viridis over `range` (lo, hi); values beyond it take the end colours (+infinity the top
     /// one). `None`: the range of the finite values.
     Continuous { range: Option<(f64, f64)> },
-    /// Value k (a whole number) is the category `names[k]`, in a colour-blind-safe palette
-    /// (Okabe & Ito 2008) of seven colours; other values, and categories past the seventh,
-    /// take the colour of no value.
+    /// Value k (a whole number) is the category `names[k]` (lines split at '\n'), in a
+    /// colour-blind-safe palette (Okabe & Ito 2008) of seven colours; other values, and
+    /// categories past the seventh, take the colour of no value.
     Categories(&'a [&'a str]),
+}
+
+impl Colours<'_> {
+    /// Width of the strip right of the plot (pixels): the colour bar's or the legend's.
+    fn key_width(&self) -> u32 {
+        match self {
+            Colours::Continuous { .. } => BAR_WIDTH,
+            Colours::Categories(_) => LEGEND_WIDTH,
+        }
+    }
 }
 
 /// What a particle plot shows and how.
@@ -222,7 +232,8 @@ pub struct ParticlePlot<'a> {
     /// Drawn diameter of a particle (m): the particle spacing draws a lattice as touching discs.
     pub diameter: f64,
     /// The region shown, lower-left and upper-right corners (m), widened to the image's aspect
-    /// ratio; `None`: the box around all the particles, fixed ones included.
+    /// ratio (particles outside it are left out, and their values out of the colour range);
+    /// `None`: the box around all the particles, fixed ones included.
     pub view: Option<(DVec2, DVec2)>,
     /// Width of the image (pixels); the height follows from the view at equal scales.
     pub width: u32,
@@ -254,9 +265,11 @@ const CATEGORIES: [RGBColor; 7] = [
 /// Particles without a value (NaN, or no such category), and fixed particles.
 const NO_VALUE: RGBColor = RGBColor(150, 150, 150);
 const FIXED: RGBColor = RGBColor(200, 200, 200);
-/// Pixels of the title strip, of the colour-bar strip, of the axis label areas and margins.
+/// Pixels of the title strip, of the colour-bar strip (or the legend's, wider for names
+/// with their thresholds), of the axis label areas and margins.
 const TITLE_HEIGHT: u32 = 32;
 const BAR_WIDTH: u32 = BAR_LABELS + 24 + BAR_MARGIN;
+const LEGEND_WIDTH: u32 = 180;
 /// The colour bar's tick labels and field label (left of it), and the room right of it.
 const BAR_LABELS: u32 = 84;
 const BAR_MARGIN: u32 = 16;
@@ -334,9 +347,10 @@ pub fn particle_layout(points: &[DVec2], plot: &ParticlePlot) -> Result<Particle
     let pad = DVec2::splat(0.5 * plot.diameter.max(0.0));
     let (lo, hi) = (lo - pad, hi + pad);
     let size = (hi - lo).max(DVec2::splat(plot.diameter.max(f64::MIN_POSITIVE)));
+    let key = plot.colours.key_width();
     let plot_width = plot
         .width
-        .saturating_sub(BAR_WIDTH + Y_LABELS + 2 * MARGIN)
+        .saturating_sub(key + Y_LABELS + 2 * MARGIN)
         .max(MIN_HEIGHT);
     let plot_height =
         ((f64::from(plot_width) * size.y / size.x).round() as u32).clamp(MIN_HEIGHT, MAX_HEIGHT);
@@ -345,7 +359,7 @@ pub fn particle_layout(points: &[DVec2], plot: &ParticlePlot) -> Result<Particle
     let centre = 0.5 * (lo + hi);
     let half = 0.5 * DVec2::new(f64::from(plot_width), f64::from(plot_height)) / scale;
     Ok(ParticleLayout {
-        width: plot_width + BAR_WIDTH + Y_LABELS + 2 * MARGIN,
+        width: plot_width + key + Y_LABELS + 2 * MARGIN,
         height: plot_height + TITLE_HEIGHT + X_LABELS + 2 * MARGIN,
         lo: centre - half,
         hi: centre + half,
@@ -409,7 +423,7 @@ fn draw_particles(
             (MARGIN as i32, 8),
         )
         .map_err(|e| fail(&e))?;
-    let (area, bar) = body.split_horizontally(layout.width - BAR_WIDTH);
+    let (area, bar) = body.split_horizontally(layout.width - plot.colours.key_width());
     let mut chart = ChartBuilder::on(&area)
         .margin(MARGIN)
         .x_label_area_size(X_LABELS)
@@ -432,17 +446,21 @@ fn draw_particles(
         .draw()
         .map_err(|e| fail(&e))?;
     let radius = ((0.5 * plot.diameter * scale).round() as i32).max(1);
+    // Particles outside the view are left out: plotters would draw them over the axes.
+    let shown = |p: &DVec2| p.cmpge(lo).all() && p.cmple(hi).all();
     chart
         .draw_series(
             plot.fixed
                 .iter()
+                .filter(|p| shown(p))
                 .map(|p| Circle::new((p.x, p.y), radius, FIXED.filled())),
         )
         .map_err(|e| fail(&e))?;
+    let shown_values = || points.iter().zip(values).filter(|(p, _)| shown(p));
     let colour: Box<dyn Fn(f64) -> RGBColor> = match plot.colours {
         Colours::Continuous { range } => {
             let (low, high) = range
-                .or_else(|| finite_range(values.iter().copied()))
+                .or_else(|| finite_range(shown_values().map(|(_, &v)| v)))
                 .unwrap_or((0.0, 1.0));
             draw_colour_bar(&bar, plot.label, low, high).map_err(|e| fail(&e))?;
             Box::new(move |v: f64| {
@@ -468,12 +486,7 @@ fn draw_particles(
         }
     };
     chart
-        .draw_series(
-            points
-                .iter()
-                .zip(values)
-                .map(|(p, &v)| Circle::new((p.x, p.y), radius, colour(v).filled())),
-        )
+        .draw_series(shown_values().map(|(p, &v)| Circle::new((p.x, p.y), radius, colour(v).filled())))
         .map_err(|e| fail(&e))?;
     root.present().map_err(|e| fail(&e))
 }
@@ -516,18 +529,26 @@ fn draw_colour_bar(area: &Area, label: &str, low: f64, high: f64) -> Result<(), 
     Ok(())
 }
 
-/// A legend of the categories' colours under `label`.
+/// A legend of the categories' colours under `label`; '\n' breaks a label or a name.
 fn draw_legend(area: &Area, label: &str, names: &[&str]) -> Result<(), String> {
+    const LINE: i32 = 16;
     let style = ("sans-serif", 13).into_text_style(area);
     let x = MARGIN as i32;
-    area.draw_text(label, &style, (x, MARGIN as i32))
-        .map_err(|e| e.to_string())?;
-    for (k, (name, colour)) in names.iter().zip(CATEGORIES).enumerate() {
-        let y = (MARGIN + 24 + 22 * k as u32) as i32;
+    let mut y = MARGIN as i32;
+    let lines = |text: &str, x: i32, y: &mut i32| -> Result<(), String> {
+        for line in text.lines() {
+            area.draw_text(line, &style, (x, *y)).map_err(|e| e.to_string())?;
+            *y += LINE;
+        }
+        Ok(())
+    };
+    lines(label, x, &mut y)?;
+    y += 8;
+    for (name, colour) in names.iter().zip(CATEGORIES) {
         area.draw(&Rectangle::new([(x, y), (x + 14, y + 14)], colour.filled()))
             .map_err(|e| e.to_string())?;
-        area.draw_text(name, &style, (x + 20, y))
-            .map_err(|e| e.to_string())?;
+        lines(name, x + 20, &mut y)?;
+        y += 6;
     }
     Ok(())
 }

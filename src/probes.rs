@@ -1,14 +1,17 @@
 //! The probes' outputs after a run: a CSV file (a header naming each quantity and its unit)
-//! and a PNG plot for every probe a scene declares, and the runout's key numbers.
+//! and a PNG plot for every probe a scene declares, the runout's key numbers, and the
+//! `Fields` probes' images, drawn from the run's recording.
 
+use crate::export;
 use crate::plot::{LinePanel, Series, line_panels};
-use crate::scene::Scene;
+use crate::scene::{ParticleField, Point, Probe, Scene};
 use crate::simulation::Simulation;
 use crate::systems::output::SnapshotTimes;
 use crate::systems::output::bottom_pressure::{BottomPressure, MATERIAL, WALL};
 use crate::systems::output::runout::Runout;
 use crate::systems::output::surface_profile::{SURFACE_BIN, SurfaceProfile};
 use crate::systems::output::vertical_section::{QUANTITIES, VerticalSection};
+use glam::DVec2;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -16,6 +19,65 @@ use std::path::{Path, PathBuf};
 pub struct ProbeFiles {
     pub name: String,
     pub written: Result<Vec<PathBuf>, String>,
+}
+
+/// One image of a `Fields` probe.
+pub struct FieldImage {
+    pub field: ParticleField,
+    /// The requested time (s).
+    pub time: f64,
+    /// The image and the time of the frame it shows (s); `None` if the run ended before.
+    pub frame: Option<(PathBuf, f64)>,
+}
+
+/// What drawing one `Fields` probe gave: its images, time by time and field by field within
+/// a time, or why they could not be drawn.
+pub struct FieldImages {
+    pub name: String,
+    pub images: Result<Vec<FieldImage>, String>,
+}
+
+/// Draws every `Fields` probe of `scene` from the run's `recording` into `dir`
+/// ([`crate::export::field_images`]).
+pub fn write_fields(scene: &Scene, recording: &Path, dir: &Path) -> Vec<FieldImages> {
+    let draw = |name: &str, times: &[f64], fields: &[ParticleField], view: Option<(Point, Point)>| {
+        let view = view.map(|(lo, hi)| (DVec2::from(lo), DVec2::from(hi)));
+        let frames = fields
+            .iter()
+            .map(|field| {
+                let stem = format!("{name}_{}", field.point_field());
+                export::field_images(scene, recording, dir, &stem, field.point_field(), times, view)
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok((0..times.len())
+            .flat_map(|k| {
+                fields
+                    .iter()
+                    .zip(&frames)
+                    .map(move |(&field, frames)| FieldImage {
+                        field,
+                        time: times[k],
+                        frame: frames[k].clone(),
+                    })
+            })
+            .collect())
+    };
+    scene
+        .probes
+        .iter()
+        .filter_map(|probe| match probe {
+            Probe::Fields {
+                name,
+                times,
+                fields,
+                view,
+            } => Some(FieldImages {
+                name: name.clone(),
+                images: draw(name, times, fields, *view),
+            }),
+            _ => None,
+        })
+        .collect()
 }
 
 /// Writes every probe of `sim` into `dir`: depth profiles, vertical sections, surface

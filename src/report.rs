@@ -1,16 +1,22 @@
 //! The run's report: `report.md` in the output folder, written after the probes, listing
-//! each probe's plots and files and the runout's key numbers (runout, final height, the time
-//! the flow stops).
+//! each probe's plots and files, the runout's key numbers (runout, final height, the time
+//! the flow stops) and the `Fields` probes' images, time by time.
 
-use crate::probes::{ProbeFiles, runout_summary};
+use crate::probes::{FieldImages, ProbeFiles, runout_summary};
 use crate::scene::Scene;
 use crate::simulation::Simulation;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Writes `<dir>/report.md` for a run of `scene` that ended with `sim`, whose probes wrote
-/// `files`; returns its path.
-pub fn write(scene: &Scene, sim: &Simulation, files: &[ProbeFiles], dir: &Path) -> Result<PathBuf, String> {
+/// `files` and whose `Fields` probes drew `fields`; returns its path.
+pub fn write(
+    scene: &Scene,
+    sim: &Simulation,
+    files: &[ProbeFiles],
+    fields: &[FieldImages],
+    dir: &Path,
+) -> Result<PathBuf, String> {
     let (material, wall, ghost) = sim.particle_counts();
     let mut out = format!(
         "# {}\n\n{}\n\nRun to t = {:.4} s in {} steps; {material} material, {wall} wall and {ghost} ghost particles, DL = {} m. The resolved scene is `scene.ron`, the particles are in `recording.mcap`.\n",
@@ -34,15 +40,15 @@ pub fn write(scene: &Scene, sim: &Simulation, files: &[ProbeFiles], dir: &Path) 
             }
         }
     }
-    out.push_str("\n## Probes\n");
+    if !files.is_empty() {
+        out.push_str("\n## Probes\n");
+    }
     for probe in files {
         let _ = write!(out, "\n### `{}`\n\n", probe.name);
         match &probe.written {
             Ok(paths) => {
                 for path in paths {
-                    let name = path
-                        .file_name()
-                        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+                    let name = file_name(path);
                     if name.ends_with(".png") {
                         let _ = writeln!(out, "![{name}]({name})\n");
                     } else {
@@ -55,9 +61,42 @@ pub fn write(scene: &Scene, sim: &Simulation, files: &[ProbeFiles], dir: &Path) 
             }
         }
     }
-    // Field images (particles coloured by speed, pressure and regime at given times) are
-    // drawn by the field renderer (issue 4, another branch); their section goes here.
+    if !fields.is_empty() {
+        out.push_str("\n## Fields\n\nParticles coloured by each field, walls in grey, at the first recorded frame at or after each time.\n");
+    }
+    for probe in fields {
+        let _ = writeln!(out, "\n### `{}`", probe.name);
+        let images = match &probe.images {
+            Ok(images) => images,
+            Err(e) => {
+                let _ = writeln!(out, "\nnot written: {e}");
+                continue;
+            }
+        };
+        let mut time = None;
+        for image in images {
+            if time != Some(image.time) {
+                time = Some(image.time);
+                let _ = write!(out, "\n#### t = {} s\n", image.time);
+            }
+            let field = image.field.point_field();
+            let _ = match &image.frame {
+                Some((path, taken)) => write!(out, "\n![{field} at t = {taken:.4} s]({})\n", file_name(path)),
+                None => write!(
+                    out,
+                    "\n{field}: not reached (the run ended at t = {:.4} s)\n",
+                    sim.time()
+                ),
+            };
+        }
+    }
     let path = dir.join("report.md");
     std::fs::write(&path, out).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     Ok(path)
+}
+
+/// The file name of `path`, as a link beside it.
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map_or(String::new(), |n| n.to_string_lossy().into_owned())
 }

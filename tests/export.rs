@@ -1,15 +1,16 @@
 //! `talus export` of a short recorded run of glass beads (mu(I), so every point field): the
 //! .vtp files read back with vtkio hold the recorded values, the .pvd lists them with the
 //! frames' times, the CSV files name each quantity with its unit and hold the recorded values,
-//! PNG frames are those nearest the times asked for; the particle renderer colours each
-//! particle by its value at equal scales; a bad recording is an error, not a panic.
+//! PNG frames are those nearest the times asked for; a `Fields` probe's images are drawn at
+//! its times and linked from the report; the particle renderer colours each particle by its
+//! value at equal scales; a bad recording is an error, not a panic.
 
 use glam::DVec2;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 use talus::export::{VtpPoints, read_vtp};
-use talus::plot::{Colours, ParticlePlot, render_particles_rgb};
+use talus::plot::{Colours, ParticlePlot, particle_layout, render_particles_rgb};
 use talus::recording::{self, PointFrame};
 
 fn talus(args: &[&str]) -> Output {
@@ -31,33 +32,38 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// A 10 x 10 block of glass beads released against the left wall of a tank (DL = 5 mm),
-/// recorded every 0.01 s to 0.05 s by `talus run`, once for all the tests.
+/// recorded every 0.01 s to 0.05 s.
+const BEADS: &str = r#"Scene(
+    name: "beads",
+    domain: Domain(min: (0.0, 0.0), max: (0.15, 0.1)),
+    material: Material(density: 1500.0, rheology: MuI()),
+    particle_spacing: 0.005,
+    blocks: [Rectangle(min: (0.0, 0.0), max: (0.05, 0.05))],
+    walls: [Tank(min: (0.0, 0.0), max: (0.15, 0.1), open_top: true)],
+    solver: Solver(viscous_term: Implicit()),
+    end_time: 0.05,
+    output_interval: 0.01,
+)"#;
+
+/// Writes `scene` into a fresh folder and runs `talus run SCENE --out OUT ARGS...`, checked
+/// to succeed; returns OUT.
+fn run_scene(name: &str, scene: &str, args: &[&str]) -> PathBuf {
+    let dir = scratch(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("scene.ron");
+    std::fs::write(&path, scene).unwrap();
+    let out = dir.join("out");
+    let mut command = vec!["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    command.extend(args);
+    let run = talus(&command);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    out
+}
+
+/// The beads run by `talus run`, once for all the tests.
 fn recording() -> &'static Path {
     static RECORDING: OnceLock<PathBuf> = OnceLock::new();
-    RECORDING.get_or_init(|| {
-        let dir = scratch("run");
-        std::fs::create_dir_all(&dir).unwrap();
-        let scene = dir.join("beads.ron");
-        std::fs::write(
-            &scene,
-            r#"Scene(
-                name: "beads",
-                domain: Domain(min: (0.0, 0.0), max: (0.15, 0.1)),
-                material: Material(density: 1500.0, rheology: MuI()),
-                particle_spacing: 0.005,
-                blocks: [Rectangle(min: (0.0, 0.0), max: (0.05, 0.05))],
-                walls: [Tank(min: (0.0, 0.0), max: (0.15, 0.1), open_top: true)],
-                solver: Solver(viscous_term: Implicit()),
-                end_time: 0.05,
-                output_interval: 0.01,
-            )"#,
-        )
-        .unwrap();
-        let out = dir.join("out");
-        let run = talus(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-        assert!(run.status.success(), "{}", text(&run.stderr));
-        out.join("recording.mcap")
-    })
+    RECORDING.get_or_init(|| run_scene("run", BEADS, &[]).join("recording.mcap"))
 }
 
 /// `talus export RECORDING --to TO --out OUT OPTIONS...` of the shared recording, checked to
@@ -254,6 +260,123 @@ fn png_renders_the_frames_nearest_the_times_asked_for() {
     assert!(!nothing.exists(), "no output folder for a missing field");
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(&default);
+}
+
+/// A PNG file decoded with the `png` crate: width, height and RGB bytes, row by row.
+fn decode_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    let mut rgb = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut rgb).unwrap();
+    assert_eq!(
+        (info.color_type, info.bit_depth),
+        (png::ColorType::Rgb, png::BitDepth::Eight),
+        "{}",
+        path.display()
+    );
+    rgb.truncate(info.buffer_size());
+    (info.width, info.height, rgb)
+}
+
+/// The beads with a `Fields` probe of speed, pressure and regime at three times, one of them
+/// between the frames of the interval.
+fn beads_with_fields() -> String {
+    BEADS.replace(
+        "output_interval: 0.01,",
+        r#"output_interval: 0.01,
+        probes: [Fields(
+            name: "fields",
+            times: [0.0, 0.0123, 0.05],
+            fields: [Speed, Pressure, Regime],
+            view: Some(((-0.01, -0.01), (0.12, 0.07))),
+        )],"#,
+    )
+}
+
+const FIELD_TIMES: [f64; 3] = [0.0, 0.0123, 0.05];
+
+#[test]
+fn a_fields_probe_draws_each_field_at_each_time_into_the_report() {
+    let out = run_scene("fields", &beads_with_fields(), &[]);
+    // The recording holds a frame at each of the probe's times, besides the interval's.
+    let frame_times = recording::frame_times(&out.join("recording.mcap")).unwrap();
+    for t in FIELD_TIMES {
+        assert!(
+            frame_times.iter().any(|f| (f - t).abs() < 1e-9),
+            "no frame at t = {t} s: {frame_times:?}"
+        );
+    }
+    assert_eq!(frame_times.len(), 7, "every 0.01 s and at 0.0123 s: {frame_times:?}");
+
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("\n## Fields\n"), "{report}");
+    let view = (DVec2::new(-0.01, -0.01), DVec2::new(0.12, 0.07));
+    let regimes = ["quasi-static", "dense", "gaseous"];
+    // Okabe & Ito's blue, bluish green and vermillion; the walls' grey.
+    let (dense, grey) = ((0, 158, 115), (200, 200, 200));
+    for field in ["speed", "pressure", "regime"] {
+        let colours = match field {
+            "regime" => Colours::Categories(&regimes),
+            _ => Colours::Continuous { range: None },
+        };
+        let layout = particle_layout(
+            &[],
+            &ParticlePlot {
+                title: "",
+                label: "",
+                colours,
+                diameter: 0.005,
+                view: Some(view),
+                width: 800,
+                fixed: &[],
+            },
+        )
+        .unwrap();
+        for k in 0..FIELD_TIMES.len() {
+            let name = format!("fields_{field}_{k}.png");
+            assert!(
+                report.contains(&format!("]({name})")),
+                "report.md links {name}\n{report}"
+            );
+            let (width, height, rgb) = decode_png(&out.join(&name));
+            assert_eq!((width, height), (layout.width, layout.height), "{name}");
+            // Colours inside the plotting area: white, the walls' grey and the particles'.
+            let (left, top) = layout.pixel(DVec2::new(view.0.x, view.1.y));
+            let (right, bottom) = layout.pixel(DVec2::new(view.1.x, view.0.y));
+            let mut seen = std::collections::HashSet::new();
+            for row in top.max(0)..bottom.min(height as i32) {
+                for column in left.max(0)..right.min(width as i32) {
+                    let at = 3 * (row as usize * width as usize + column as usize);
+                    seen.insert((rgb[at], rgb[at + 1], rgb[at + 2]));
+                }
+            }
+            assert!(seen.contains(&grey), "{name}: walls in grey");
+            assert!(
+                seen.iter().any(|&c| c != grey && c != (255, 255, 255)),
+                "{name}: particles in colour, {seen:?}"
+            );
+            if field == "regime" && k == 2 {
+                assert!(
+                    seen.contains(&dense),
+                    "{name}: the collapsing block flows densely"
+                );
+            }
+        }
+    }
+
+    // A run that ends before a time says so instead of drawing another frame.
+    let short = run_scene("fields-short", &beads_with_fields(), &["--until", "0.03"]);
+    let report = std::fs::read_to_string(short.join("report.md")).unwrap();
+    assert!(report.contains("](fields_regime_1.png)"), "{report}");
+    assert!(!short.join("fields_regime_2.png").exists());
+    assert!(
+        report.contains("regime: not reached (the run ended at t = 0.0300 s)"),
+        "{report}"
+    );
+    let _ = std::fs::remove_dir_all(out.parent().unwrap());
+    let _ = std::fs::remove_dir_all(short.parent().unwrap());
 }
 
 #[test]
