@@ -289,7 +289,7 @@ pub fn select_frames(frame_times: &[f64], times: Option<&[f64]>) -> Vec<usize> {
 }
 
 /// Renders the particle frames nearest to `times` (default: [`select_frames`]) of `recording`
-/// to `out/FIELD_NNNNN.png` ([`render_frames`]). Returns the paths written with the time of
+/// to `out/FIELD_NNNNN.png` (`render_frames`). Returns the paths written with the time of
 /// each.
 pub fn png(
     recording: &Path,
@@ -318,7 +318,7 @@ const FRAME_TIME_TOLERANCE: f64 = 1e-9;
 
 /// The images of a `Fields` probe of `scene`: for each of `times` (ascending), the first
 /// frame of the run's `recording` at or after it, coloured by `field` and drawn over `view`
-/// (default: every particle), to `out/<stem>_<k>.png` ([`render_frames`]). Returns, per time,
+/// (default: every particle), to `out/<stem>_<k>.png` (`render_frames`). Returns, per time,
 /// the path and the frame's time, or `None` for a time after the last frame (a run that
 /// stopped early).
 pub fn field_images(

@@ -308,7 +308,11 @@ fn a_fields_probe_draws_each_field_at_each_time_into_the_report() {
             "no frame at t = {t} s: {frame_times:?}"
         );
     }
-    assert_eq!(frame_times.len(), 7, "every 0.01 s and at 0.0123 s: {frame_times:?}");
+    assert_eq!(
+        frame_times.len(),
+        7,
+        "every 0.01 s and at 0.0123 s: {frame_times:?}"
+    );
 
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("\n## Fields\n"), "{report}");
