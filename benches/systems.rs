@@ -201,6 +201,17 @@ fn pressure_eos(bencher: Bencher, particles: usize) {
     );
 }
 
+/// `walls: Extrapolated`'s boundary pressures, on the same walls.
+#[divan::bench(args = sizes(), sample_count = 30)]
+fn wall_pressure(bencher: Bencher, particles: usize) {
+    bench_system(
+        bencher,
+        particles,
+        |world| world.insert_resource(pressure::wall_pressure::WallPressureScratch::default()),
+        pressure::wall_pressure::extrapolate_wall_pressure,
+    );
+}
+
 #[divan::bench(args = sizes(), sample_count = 30)]
 fn corrector(bencher: Bencher, particles: usize) {
     bench_system(bencher, particles, unchanged, motion::corrector::correct);
