@@ -157,9 +157,9 @@ pub fn mu_i_stress<L: GranularLaw>(
     mut inertial_numbers: ResMut<InertialNumbers>,
     mut regimes: ResMut<FlowRegimes>,
 ) {
+    let walls_hold_stress = params.walls_hold_stress;
     write_states(
-        &kinds,
-        params.walls_hold_stress,
+        |i| walls_hold_stress || kinds[i] == Kind::Material,
         &pressures,
         &strain_rates,
         &mut viscosities,
@@ -170,12 +170,11 @@ pub fn mu_i_stress<L: GranularLaw>(
     );
 }
 
-/// Writes `state(p, |eps|)` of every material particle (and boundary particle, with
-/// `walls_hold_stress`) into the granular columns: the per-particle loop of [`mu_i_stress`].
-#[allow(clippy::too_many_arguments)]
+/// Writes `state(p, |eps|)` of every `evaluated` particle (the material, and the boundary
+/// particles where walls hold a stress) into the granular columns: the per-particle loop of
+/// [`mu_i_stress`].
 fn write_states(
-    kinds: &[Kind],
-    walls_hold_stress: bool,
+    evaluated: impl Fn(usize) -> bool + Sync,
     pressures: &[f64],
     strain_rates: &[SymmetricTensor],
     viscosities: &mut [f64],
@@ -192,7 +191,7 @@ fn write_states(
         .enumerate()
         .with_min_len(CHUNK)
         .for_each(|(i, (((eta, mu), inertial), regime))| {
-            if kinds[i] != Kind::Material && !walls_hold_stress {
+            if !evaluated(i) {
                 return;
             }
             let state = state(pressures[i], strain_rates[i].norm());
