@@ -29,7 +29,7 @@ use std::io::Write as _;
 use std::path::Path;
 
 /// Raised whenever what a checkpoint holds changes; a checkpoint of another format is refused.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 const MAGIC: &[u8; 8] = b"TALUSCKP";
 /// Magic, format version and CRC.
 const HEADER_LEN: usize = MAGIC.len() + 8;
@@ -41,6 +41,8 @@ pub struct Checkpoint {
     pub talus_version: String,
     /// The resolved scene of the run (what `talus run` writes to scene.ron).
     pub scene_ron: String,
+    /// The time the run was to reach (s): the scene's end_time, or the run's `--until`.
+    pub end_time: f64,
     /// The run's checkpoint interval (s of simulated time), which a resumed run keeps.
     pub checkpoint_every: Option<f64>,
     state: State,
@@ -70,6 +72,7 @@ impl Checkpoint {
     pub fn capture(
         sim: &mut Simulation,
         scene_ron: &str,
+        end_time: f64,
         checkpoint_every: Option<f64>,
     ) -> Result<Checkpoint, String> {
         let world = &mut sim.world;
@@ -85,6 +88,7 @@ impl Checkpoint {
         Ok(Checkpoint {
             talus_version: env!("CARGO_PKG_VERSION").into(),
             scene_ron: scene_ron.into(),
+            end_time,
             checkpoint_every,
             state: State {
                 clock: world.resource::<crate::parameters::SimClock>().clone(),

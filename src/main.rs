@@ -267,6 +267,9 @@ fn build(path: &Path, text: &str, scene: &Scene) -> Result<Simulation, Failure> 
 
 fn run(args: RunArgs) -> Result<(), Failure> {
     let (path, text, mut scene) = read_overridden(args.scene.as_deref(), &args.set)?;
+    // The scene as declared: --until sets how far this run goes (kept in its checkpoints),
+    // not the scene's end, so that probe times past it still validate when it is read back.
+    let resolved = scene.to_ron();
     if let Some(until) = args.until {
         scene.end_time = positive("--until", until)?;
     }
@@ -279,7 +282,6 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let mut sim = build(&path, &text, &scene)?;
     let out = args.out.unwrap_or_else(|| Path::new("out").join(&scene.name));
     prepare_output(&out, args.force)?;
-    let resolved = scene.to_ron();
     write_file(&out.join(SCENE_FILE), &resolved)?;
     let recorder = Recorder::create(
         &out.join(RECORDING_FILE),
@@ -306,9 +308,10 @@ fn resume(args: ResumeArgs) -> Result<(), Failure> {
     let checkpoint = Checkpoint::read(&out.join(CHECKPOINT_FILE)).map_err(Failure::Other)?;
     let scene_path = out.join(SCENE_FILE);
     let mut scene = Scene::parse(&scene_path, &checkpoint.scene_ron)?;
-    if let Some(until) = args.until {
-        scene.end_time = positive("--until", until)?;
-    }
+    scene.end_time = match args.until {
+        Some(until) => positive("--until", until)?,
+        None => checkpoint.end_time,
+    };
     if scene.end_time <= checkpoint.time() {
         return Err(Failure::Other(format!(
             "the checkpoint is at t = {} s, at or past the end time {} s: pass --until to go further",
@@ -323,8 +326,7 @@ fn resume(args: ResumeArgs) -> Result<(), Failure> {
     use_threads(args.threads)?;
     let mut sim = build(&scene_path, &checkpoint.scene_ron, &scene)?;
     checkpoint.restore(&mut sim).map_err(Failure::Other)?;
-    let resolved = scene.to_ron();
-    write_file(&scene_path, &resolved)?;
+    let resolved = checkpoint.scene_ron.clone();
     let written = checkpoint
         .recorded()
         .ok_or_else(|| Failure::Other("the checkpoint's run was not recorded".into()))?;
@@ -458,7 +460,7 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
         .map(|every| next_checkpoint(sim.time(), every));
     let mut saved_at = None;
     let save = |sim: &mut Simulation| {
-        Checkpoint::capture(sim, &plan.resolved, plan.checkpoint_every)
+        Checkpoint::capture(sim, &plan.resolved, scene.end_time, plan.checkpoint_every)
             .and_then(|checkpoint| checkpoint.write(&checkpoint_path))
             .map_err(Failure::Other)
     };

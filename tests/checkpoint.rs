@@ -103,7 +103,7 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     cut.run_until(CHECKPOINT_AT).unwrap();
     let (_, walls_at_checkpoint, _) = cut.particle_counts();
     let checkpoint_path = cut_path.with_file_name("checkpoint.talus");
-    Checkpoint::capture(&mut cut, SCENE, None)
+    Checkpoint::capture(&mut cut, SCENE, scene.end_time, None)
         .unwrap()
         .write(&checkpoint_path)
         .unwrap();
@@ -167,12 +167,13 @@ fn a_damaged_or_foreign_checkpoint_is_refused() {
     let scene = scene();
     let mut sim = Simulation::new(&scene).unwrap();
     sim.run_until(0.002).unwrap();
-    let bytes = Checkpoint::capture(&mut sim, SCENE, Some(0.01))
+    let bytes = Checkpoint::capture(&mut sim, SCENE, scene.end_time, Some(0.01))
         .unwrap()
         .to_bytes()
         .unwrap();
     let decoded = Checkpoint::from_bytes(&bytes).unwrap();
     assert_eq!(decoded.checkpoint_every, Some(0.01));
+    assert_eq!(decoded.end_time, scene.end_time);
 
     let mut flipped = bytes.clone();
     *flipped.last_mut().unwrap() ^= 1;

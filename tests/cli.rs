@@ -158,3 +158,38 @@ fn bench_prints_every_system_with_its_pair_rate_and_shares_that_add_up() {
     let refused = talus(&["bench", "--particles", "10"]);
     assert_eq!(refused.status.code(), Some(1));
 }
+
+/// `--until` sets how far a run goes, not the scene's end: the written scene keeps its
+/// end_time, so probe times past the cut still validate, and resume goes on from there.
+#[test]
+fn a_run_cut_short_by_until_writes_the_declared_scene_and_resumes_further() {
+    let out = scratch("until");
+    let out_arg = out.to_str().unwrap();
+    let first = talus(&[
+        "run",
+        "tests/data/granular_gate.ron",
+        "--until",
+        "0.02",
+        "--checkpoint-every",
+        "0.01",
+        "--out",
+        out_arg,
+    ]);
+    assert!(first.status.success(), "{}", text(&first.stderr));
+    let written = std::fs::read_to_string(out.join("scene.ron")).unwrap();
+    assert!(
+        written.contains("end_time: 0.07"),
+        "the declared end time is written"
+    );
+    let check = talus(&["check", out.join("scene.ron").to_str().unwrap()]);
+    assert!(check.status.success(), "{}", text(&check.stderr));
+    let resumed = talus(&["resume", out_arg, "--until", "0.03"]);
+    assert!(resumed.status.success(), "{}", text(&resumed.stderr));
+    let summary = talus::recording::inspect(&out.join("recording.mcap")).unwrap();
+    assert!(
+        (summary.end_time - 0.03).abs() < 1e-6,
+        "the resumed recording ends at {} s",
+        summary.end_time
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
