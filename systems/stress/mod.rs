@@ -92,13 +92,7 @@ pub fn install(
                 yield_stress,
                 regularisation,
             };
-            install_generalised_newtonian(world, schedule, particles, law.viscosity(0.0));
-            world.insert_resource(law);
-            schedule.add(
-                Stage::Stress,
-                "Bingham stress",
-                shear_rate_stress::<papanastasiou1987_bingham::BinghamRheology>,
-            );
+            install_shear_rate_law(world, schedule, particles, law, "Bingham stress");
         }
         Rheology::HerschelBulkley {
             consistency,
@@ -114,28 +108,25 @@ pub fn install(
                 regularisation,
                 viscosity_cap,
             };
-            install_generalised_newtonian(world, schedule, particles, law.viscosity(0.0));
-            world.insert_resource(law);
-            schedule.add(
-                Stage::Stress,
-                "Herschel-Bulkley stress",
-                shear_rate_stress::<herschel_bulkley1926_papanastasiou::HerschelBulkleyRheology>,
-            );
+            install_shear_rate_law(world, schedule, particles, law, "Herschel-Bulkley stress");
         }
     }
 }
 
-/// The columns and the strain-rate system of a law eta(|eps|), every particle starting at
-/// its viscosity at rest.
-fn install_generalised_newtonian(
+/// The columns, the strain-rate system and the stress system `name` of a law eta(|eps|),
+/// every particle starting at its viscosity at rest.
+fn install_shear_rate_law<L: ShearRateLaw>(
     world: &mut World,
     schedule: &mut StepSchedule,
     particles: usize,
-    at_rest: f64,
+    law: L,
+    name: &'static str,
 ) {
     ColumnRegistry::insert(world, StrainRates(vec![SymmetricTensor::default(); particles]));
-    ColumnRegistry::insert(world, Viscosities(vec![at_rest; particles]));
+    ColumnRegistry::insert(world, Viscosities(vec![law.viscosity(0.0); particles]));
+    world.insert_resource(law);
     schedule.add(Stage::StrainRate, "strain rate", strain_rate::strain_rate);
+    schedule.add(Stage::Stress, name, shear_rate_stress::<L>);
 }
 
 /// A rheology whose viscosity depends on the strain-rate norm |eps| alone (Bingham,
