@@ -228,7 +228,8 @@ fn collision(bencher: Bencher, particles: usize) {
 fn viscous_solve(bencher: Bencher, particles: usize, iterations: u32) {
     let prepare = |world: &mut World| {
         let n = world.resource::<Kinds>().len();
-        world.insert_resource(ViscousScratch::new(n));
+        let lattice_neighbours = world.resource::<SolverParameters>().lattice.neighbours;
+        world.insert_resource(ViscousScratch::new(n, lattice_neighbours));
         let g = world.resource::<SolverParameters>().gravity;
         let kinds = world.resource::<Kinds>().0.clone();
         for (a, kind) in world.resource_mut::<Accelerations>().iter_mut().zip(kinds) {
@@ -244,23 +245,29 @@ fn viscous_solve(bencher: Bencher, particles: usize, iterations: u32) {
                       mut scratch: ResMut<ViscousScratch>,
                       mut accelerations: ResMut<Accelerations>| {
         let lattice = &params.lattice;
-        let operator =
-            ViscousOperator::new(&grid, &positions, &viscosities, &kinds, &wall_offsets, lattice.re);
+        let operator = ViscousOperator::new(
+            &grid,
+            &positions,
+            &viscosities,
+            &kinds,
+            &wall_offsets,
+            lattice.kernel(),
+        );
         let dt = params.courant * lattice.dl / params.sound_speed;
         let c = lattice.laplacian_coefficient() * dt / params.density;
         let solver = ViscousSolver {
             tolerance: 0.0,
             max_iterations: iterations,
         };
-        let (taken, _) =
-            viscous_solve::solve(&operator, c, &kinds, &mut accelerations, &mut scratch, &solver);
+        viscous_solve::store_rows(&operator, &kinds, &mut scratch);
+        let (taken, _) = viscous_solve::solve(c, &kinds, &mut accelerations, &mut scratch, &solver);
         assert_eq!(taken, iterations);
     };
     bench_system(bencher, particles, prepare, solve);
 }
 
-/// The solve's start (the residual of the explicit guess and the preconditioner), no
-/// iteration.
+/// The solve's start (storing the rows, the residual of the explicit guess and the
+/// preconditioner), no iteration.
 #[divan::bench(args = sizes(), sample_count = 30)]
 fn viscous_cg_start(bencher: Bencher, particles: usize) {
     viscous_solve(bencher, particles, 0);

@@ -1,10 +1,14 @@
 //! Cell-linked neighbour grid, built by counting sort (physics.md; issue "The engine").
 //!
-//! Cells are squares of side at least `r_e + skin`. The grid is built from the positions at
-//! the start of a step and queried with the predicted positions of the same step: the skin
-//! covers the displacement of one step, which the time-step control bounds (see
-//! `systems/time/time_step.rs`). Along a periodic x axis the cells wrap and the neighbour's
-//! offset is shifted by the period (minimum image).
+//! The grid is built from the positions at the start of a step and queried with the
+//! predicted positions of the same step: a query reaches `r_e + skin`, and the skin covers the
+//! displacement of one step, which the time-step control bounds (see
+//! `systems/time/time_step.rs`). Cells are half the reach wide, and a query visits, row by
+//! row, only the cells that meet the disc of the reach around the particle: about 2 times
+//! the support's area instead of the 3.6 times of a 3 x 3 block of reach-wide cells
+//! (measured: the step 17 % faster, see the README's performance section).
+//! A row's cells are one contiguous range of the sorted entries. Along a periodic x axis the
+//! cells wrap and the neighbour's offset is shifted by the period (minimum image).
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -16,6 +20,8 @@ pub struct NeighbourGrid {
     cell_size: DVec2,
     cells_x: usize,
     cells_y: usize,
+    /// How far a query looks (m): r_e plus the skin.
+    reach: f64,
     /// Period along x (m) when x is periodic.
     period_x: Option<f64>,
     /// Support radius squared (m^2): pairs farther apart are not neighbours.
@@ -29,10 +35,11 @@ pub struct NeighbourGrid {
 }
 
 impl NeighbourGrid {
-    /// A grid over `[min, max]` with cells of side at least `min_cell` and support `re`.
-    /// With `periodic_x`, the x extent must be the period and hold at least 3 cells.
-    pub fn new(min: DVec2, max: DVec2, min_cell: f64, re: f64, periodic_x: bool) -> Self {
+    /// A grid over `[min, max]` for support `re`, whose queries reach `reach` >= `re`.
+    /// With `periodic_x`, the x extent must be the period, at least 3 reaches wide.
+    pub fn new(min: DVec2, max: DVec2, reach: f64, re: f64, periodic_x: bool) -> Self {
         let extent = max - min;
+        let min_cell = reach / CELLS_PER_REACH;
         let cells_x = ((extent.x / min_cell).floor() as usize).max(1);
         let cells_y = ((extent.y / min_cell).floor() as usize).max(1);
         let cell_size = DVec2::new(extent.x / cells_x as f64, extent.y / cells_y as f64);
@@ -41,6 +48,7 @@ impl NeighbourGrid {
             cell_size,
             cells_x,
             cells_y,
+            reach,
             period_x: periodic_x.then_some(extent.x),
             re2: re * re,
             cell_start: vec![0; cells_x * cells_y + 1],
@@ -94,54 +102,157 @@ impl NeighbourGrid {
 
     /// Calls `f(j, r_ij, r_ij^2)` for every particle `j != i` with |r_ij| < r_e, where
     /// r_ij = r_j - r_i (minimum image along a periodic axis). `pi` is particle i's current
-    /// position; `positions` are everyone's current positions.
+    /// position; `positions` are everyone's current positions. Neighbours come row by row,
+    /// bottom to top, each row left to right (a fixed order: sums are deterministic).
     #[inline(always)]
     pub fn for_each_neighbour(
         &self,
         i: usize,
         pi: DVec2,
         positions: &[DVec2],
+        f: impl FnMut(usize, DVec2, f64),
+    ) {
+        self.for_each_within(i, pi, positions, self.re2, self.reach, f);
+    }
+
+    /// As [`Self::for_each_neighbour`], for the particles closer than `radius` <= r_e alone:
+    /// the query visits only the cells within `radius` plus the skin (collisions look
+    /// about DL / 2 far, and would otherwise test every candidate of the support).
+    #[inline(always)]
+    pub fn for_each_closer_than(
+        &self,
+        radius: f64,
+        i: usize,
+        pi: DVec2,
+        positions: &[DVec2],
+        f: impl FnMut(usize, DVec2, f64),
+    ) {
+        let radius = radius.min(self.re2.sqrt());
+        let skin = self.reach - self.re2.sqrt();
+        self.for_each_within(i, pi, positions, radius * radius, radius + skin, f);
+    }
+
+    #[inline(always)]
+    fn for_each_within(
+        &self,
+        i: usize,
+        pi: DVec2,
+        positions: &[DVec2],
+        radius2: f64,
+        reach: f64,
         mut f: impl FnMut(usize, DVec2, f64),
     ) {
-        let (cx, cy) = self.cell_coords(pi);
-        let (nx, ny) = (self.cells_x as isize, self.cells_y as isize);
-        for dy in -1isize..=1 {
-            let y = cy as isize + dy;
-            if y < 0 || y >= ny {
-                continue;
-            }
-            for dx in -1isize..=1 {
-                let mut x = cx as isize + dx;
-                let mut shift = 0.0;
-                if x < 0 || x >= nx {
-                    let Some(period) = self.period_x else {
-                        continue;
-                    };
-                    if x < 0 {
-                        x += nx;
-                        shift = -period;
-                    } else {
-                        x -= nx;
-                        shift = period;
-                    }
+        // The ranges first, then one flat loop over them: `f` and its sums stay in registers.
+        let mut ranges = [(0u32, 0u32, 0.0); MAX_RANGES];
+        let count = self.query_ranges(pi, reach, &mut ranges);
+        for &(start, end, shift) in &ranges[..count] {
+            for &j in &self.entries[start as usize..end as usize] {
+                let j = j as usize;
+                if j == i {
+                    continue;
                 }
-                let c = (y * nx + x) as usize;
-                let range = self.cell_start[c] as usize..self.cell_start[c + 1] as usize;
-                for &j in &self.entries[range] {
-                    let j = j as usize;
-                    if j == i {
-                        continue;
-                    }
-                    let rij = DVec2::new(positions[j].x + shift - pi.x, positions[j].y - pi.y);
-                    let r2 = rij.length_squared();
-                    if r2 < self.re2 {
-                        f(j, rij, r2);
-                    }
+                let rij = DVec2::new(positions[j].x + shift - pi.x, positions[j].y - pi.y);
+                let r2 = rij.length_squared();
+                if r2 < radius2 {
+                    f(j, rij, r2);
                 }
             }
         }
     }
+
+    /// Calls `f(j, r_ij, r_ij^2)` for every candidate `j != i` of the query, in the order of
+    /// [`Self::for_each_neighbour`], including those at |r_ij| >= r_e: for loops whose every
+    /// term carries a kernel factor (zero from r_e on), so that the extra terms add exact
+    /// zeros and the sums are bit for bit those over the neighbours. It skips the distance
+    /// test, a branch that mispredicts on about a third of the candidates: measured on the
+    /// bench, the number density 24 % faster (README, performance).
+    #[inline(always)]
+    pub fn for_each_candidate(
+        &self,
+        i: usize,
+        pi: DVec2,
+        positions: &[DVec2],
+        mut f: impl FnMut(usize, DVec2, f64),
+    ) {
+        let mut ranges = [(0u32, 0u32, 0.0); MAX_RANGES];
+        let count = self.query_ranges(pi, self.reach, &mut ranges);
+        for &(start, end, shift) in &ranges[..count] {
+            for &j in &self.entries[start as usize..end as usize] {
+                let j = j as usize;
+                if j == i {
+                    continue;
+                }
+                let rij = DVec2::new(positions[j].x + shift - pi.x, positions[j].y - pi.y);
+                f(j, rij, rij.length_squared());
+            }
+        }
+    }
+
+    /// The ranges of `entries` (with their x shifts) whose cells meet the disc of radius
+    /// `reach` <= the grid's reach around `p`: per row one range, or two across a periodic
+    /// seam. Returns their count.
+    #[inline(always)]
+    fn query_ranges(&self, p: DVec2, reach: f64, ranges: &mut [(u32, u32, f64); MAX_RANGES]) -> usize {
+        let q = (p - self.origin) / self.cell_size;
+        let reach = reach / self.cell_size;
+        let (nx, ny) = (self.cells_x as f64, self.cells_y as f64);
+        let first_row = floor(q.y - reach.y).clamp(0.0, ny - 1.0) as usize;
+        let last_row = floor(q.y + reach.y).clamp(0.0, ny - 1.0) as usize;
+        let mut count = 0;
+        for y in first_row..=last_row {
+            // The row's half-width inside the disc, from its edge nearest to the particle
+            // (in cells: cells need not be square).
+            let gap = (y as f64 - q.y).max(q.y - (y + 1) as f64).max(0.0) / reach.y;
+            let half = reach.x * (1.0 - gap * gap).max(0.0).sqrt();
+            let (lo, hi) = (floor(q.x - half), floor(q.x + half));
+            let row = y * self.cells_x;
+            let mut push = |first: usize, last: usize, shift: f64| {
+                ranges[count] = (
+                    self.cell_start[row + first],
+                    self.cell_start[row + last + 1],
+                    shift,
+                );
+                count += 1;
+            };
+            match self.period_x {
+                // A query spans at most 2 * CELLS_PER_REACH + 1 = 7 cells and a period (at
+                // least 3 reaches: scene validation) holds at least 8: the wrapped parts
+                // never overlap the middle one.
+                Some(period) => {
+                    if lo < 0.0 {
+                        push((lo + nx).max(0.0) as usize, self.cells_x - 1, -period);
+                    }
+                    if lo < nx && hi >= 0.0 {
+                        push(lo.max(0.0) as usize, hi.min(nx - 1.0) as usize, 0.0);
+                    }
+                    if hi >= nx {
+                        push(0, (hi - nx).min(nx - 1.0) as usize, period);
+                    }
+                }
+                None => {
+                    let (lo, hi) = (lo.clamp(0.0, nx - 1.0), hi.clamp(0.0, nx - 1.0));
+                    push(lo as usize, hi as usize, 0.0);
+                }
+            }
+        }
+        count
+    }
 }
+
+/// Rows a query visits at most (2 * CELLS_PER_REACH + 1), times the two ranges of a row cut
+/// by a periodic seam.
+const MAX_RANGES: usize = 14;
+
+/// floor(x) for |x| < 2^52 without the libm call of `f64::floor` on baseline x86-64 (no
+/// SSE4.1): exact for the cell coordinates it is used on; NaN gives 0.
+#[inline(always)]
+fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// Cells per reach: a query spans 2 * CELLS_PER_REACH + 1 cells at most along each axis.
+const CELLS_PER_REACH: f64 = 3.0;
 
 #[cfg(test)]
 mod tests {
@@ -170,6 +281,35 @@ mod tests {
             found.sort();
             let expected: Vec<usize> = (0..positions.len())
                 .filter(|&j| j != i && positions[j].distance_squared(pi) < 0.01)
+                .collect();
+            assert_eq!(found, expected, "particle {i}");
+        }
+    }
+
+    /// Built at one set of positions and queried at positions moved by up to the skin (as
+    /// within a step: the periodic wrap comes at its end), on a periodic axis: still every
+    /// pair within r_e, each once.
+    #[test]
+    fn finds_every_pair_after_moves_within_the_skin_across_a_periodic_seam() {
+        let (re, skin) = (0.1, 0.02);
+        let built = scatter(800, 1.0);
+        let moved: Vec<DVec2> = built
+            .iter()
+            .zip(&scatter(1600, 1.0)[800..])
+            .map(|(&p, &d)| p + (d - DVec2::splat(0.5)) * skin * std::f64::consts::SQRT_2)
+            .collect();
+        let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, re + skin, re, true);
+        grid.rebuild(&built);
+        for (i, &pi) in moved.iter().enumerate() {
+            let mut found = Vec::new();
+            grid.for_each_neighbour(i, pi, &moved, |j, _, _| found.push(j));
+            found.sort();
+            let expected: Vec<usize> = (0..moved.len())
+                .filter(|&j| {
+                    let mut d = moved[j] - pi;
+                    d.x -= d.x.round();
+                    j != i && d.length_squared() < re * re
+                })
                 .collect();
             assert_eq!(found, expected, "particle {i}");
         }

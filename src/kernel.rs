@@ -4,25 +4,30 @@
 /// Spatial dimension D_m of the operators.
 pub const DIMENSIONS: f64 = 2.0;
 
-/// Weight w(r) = (1 - r/r_e)^3 for r <= r_e, else 0 (eq. 7).
-#[inline(always)]
-pub fn weight(r: f64, re: f64) -> f64 {
-    if r >= re {
-        0.0
-    } else {
-        let s = 1.0 - r / re;
-        s * s * s
-    }
+/// The weight function of support radius r_e (eq. 7). It keeps 1 / r_e: the neighbour loops
+/// evaluate it for every pair, and a division costs several multiplications.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kernel {
+    inverse_re: f64,
 }
 
-/// Derivative dw/dr = -3 (1 - r/r_e)^2 / r_e for r <= r_e, else 0.
-#[inline(always)]
-pub fn weight_derivative(r: f64, re: f64) -> f64 {
-    if r >= re {
-        0.0
-    } else {
-        let s = 1.0 - r / re;
-        -3.0 * s * s / re
+impl Kernel {
+    pub fn new(re: f64) -> Self {
+        Self { inverse_re: 1.0 / re }
+    }
+
+    /// Weight w(r) = (1 - r/r_e)^3 for r <= r_e, else 0 (eq. 7).
+    #[inline(always)]
+    pub fn weight(&self, r: f64) -> f64 {
+        let s = (1.0 - r * self.inverse_re).max(0.0);
+        s * s * s
+    }
+
+    /// Derivative dw/dr = -3 (1 - r/r_e)^2 / r_e for r <= r_e, else 0.
+    #[inline(always)]
+    pub fn derivative(&self, r: f64) -> f64 {
+        let s = (1.0 - r * self.inverse_re).max(0.0);
+        -3.0 * s * s * self.inverse_re
     }
 }
 
@@ -41,22 +46,27 @@ pub struct LatticeConstants {
     /// (1/2) sum_j r_ij |w'(r_ij)|, which equals n0 in the continuum limit: it normalises
     /// the Hamiltonian pressure force so that it is exact for a linear field on the lattice.
     pub derivative_moment: f64,
+    /// Neighbours of a particle inside the lattice (|r_ij| < r_e).
+    pub neighbours: usize,
 }
 
 impl LatticeConstants {
     pub fn new(dl: f64, re: f64) -> Self {
         let reach = (re / dl).ceil() as i64;
+        let kernel = Kernel::new(re);
         let (mut n0, mut moment, mut derivative_moment) = (0.0, 0.0, 0.0);
+        let mut neighbours = 0;
         for i in -reach..=reach {
             for j in -reach..=reach {
                 if i == 0 && j == 0 {
                     continue;
                 }
                 let r = dl * ((i * i + j * j) as f64).sqrt();
-                let w = weight(r, re);
+                let w = kernel.weight(r);
+                neighbours += usize::from(r < re);
                 n0 += w;
                 moment += r * r * w;
-                derivative_moment -= 0.5 * r * weight_derivative(r, re);
+                derivative_moment -= 0.5 * r * kernel.derivative(r);
             }
         }
         Self {
@@ -65,7 +75,13 @@ impl LatticeConstants {
             n0,
             lambda: moment / n0,
             derivative_moment,
+            neighbours,
         }
+    }
+
+    /// The weight function of this support.
+    pub fn kernel(&self) -> Kernel {
+        Kernel::new(self.re)
     }
 
     /// Coefficient D_m / n0 of the gradient (eq. 8).
@@ -85,10 +101,13 @@ mod tests {
 
     #[test]
     fn weight_vanishes_at_and_beyond_the_support() {
-        assert_eq!(weight(1.0, 1.0), 0.0);
-        assert_eq!(weight(2.0, 1.0), 0.0);
-        assert_eq!(weight(0.0, 1.0), 1.0);
-        assert!((weight(0.5, 1.0) - 0.125).abs() < 1e-15);
+        let kernel = Kernel::new(1.0);
+        assert_eq!(kernel.weight(1.0), 0.0);
+        assert_eq!(kernel.weight(2.0), 0.0);
+        assert_eq!(kernel.derivative(2.0), 0.0);
+        assert_eq!(kernel.weight(0.0), 1.0);
+        assert!((kernel.weight(0.5) - 0.125).abs() < 1e-15);
+        assert!((kernel.derivative(0.5) + 0.75).abs() < 1e-15);
     }
 
     #[test]
@@ -99,7 +118,7 @@ mod tests {
         for i in -4i64..=4 {
             for j in -4i64..=4 {
                 let r2 = (i * i + j * j) as f64;
-                sum += r2 * weight(r2.sqrt(), 4.0);
+                sum += r2 * Kernel::new(4.0).weight(r2.sqrt());
             }
         }
         assert!((c.laplacian_coefficient() * sum - 4.0).abs() < 1e-12);
@@ -117,7 +136,7 @@ mod tests {
                 }
                 let (x, y) = (0.01 * i as f64, 0.01 * j as f64);
                 let r2 = x * x + y * y;
-                let w = weight(r2.sqrt(), 0.04);
+                let w = Kernel::new(0.04).weight(r2.sqrt());
                 let dphi = 3.0 * x - 2.0 * y;
                 gx += dphi * x / r2 * w;
                 gy += dphi * y / r2 * w;

@@ -140,7 +140,7 @@ impl Simulation {
                     tolerance,
                     max_iterations,
                 });
-                world.insert_resource(ViscousScratch::new(n));
+                world.insert_resource(ViscousScratch::new(n, params.lattice.neighbours));
                 world.insert_resource(ViscousSolveStats::default());
                 step.add(
                     Stage::Predictor,

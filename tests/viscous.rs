@@ -5,7 +5,7 @@
 //! (h/DL = 40) times below the acoustic one.
 
 use std::time::Instant;
-use talus::kernel::{LatticeConstants, weight};
+use talus::kernel::LatticeConstants;
 use talus::parameters::TimeStepLimit;
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::recording::{Recorder, read_scalars};
@@ -79,7 +79,7 @@ fn discrete_steady_state(rows: usize) -> Vec<f64> {
     let row_sum = |dj: i64| -> f64 {
         (-reach..=reach)
             .filter(|&di| (di, dj) != (0, 0))
-            .map(|di| weight(dl * ((di * di + dj * dj) as f64).sqrt(), lattice.re))
+            .map(|di| lattice.kernel().weight(dl * ((di * di + dj * dj) as f64).sqrt()))
             .sum()
     };
     let k = lattice.laplacian_coefficient() * VISCOSITY / DENSITY;

@@ -33,15 +33,14 @@ pub fn collide(
 ) {
     let dt = clock.dt;
     let reach = model.0.distance_ratio * params.lattice.dl;
-    let reach2 = reach * reach;
     let bounce = 1.0 + model.0.restitution;
     {
         let (positions, velocities) = (&positions.0, &velocities.0);
         gather_accelerations(&mut accelerations, &kinds, |i| {
             let ui = velocities[i];
             let mut du = DVec2::ZERO;
-            grid.for_each_neighbour(i, positions[i], positions, |j, rij, r2| {
-                if r2 >= reach2 || r2 == 0.0 {
+            grid.for_each_closer_than(reach, i, positions[i], positions, |j, rij, r2| {
+                if r2 == 0.0 {
                     return;
                 }
                 let e = rij / r2.sqrt();

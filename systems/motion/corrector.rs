@@ -14,7 +14,6 @@
 
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::NeighbourGrid;
-use crate::kernel::{weight, weight_derivative};
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{
     Accelerations, ContinuityDensities, Kinds, NumberDensities, Positions, Pressures, Velocities,
@@ -35,7 +34,7 @@ pub fn correct(
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
 ) {
-    let re = params.lattice.re;
+    let kernel = params.lattice.kernel();
     let coefficient = -params.lattice.gradient_coefficient() / params.density;
     let form = params.pressure_gradient;
     let lattice = &params.lattice;
@@ -48,10 +47,10 @@ pub fn correct(
             let mut sum = DVec2::ZERO;
             if form == PressureGradient::Hamiltonian {
                 let own = pressures[i] / (densities[i] * densities[i]);
-                grid.for_each_neighbour(i, pi, positions, |j, rij, r2| {
+                grid.for_each_candidate(i, pi, positions, |j, rij, r2| {
                     let r = r2.sqrt();
                     let pair = own + pressures[j] / (densities[j] * densities[j]);
-                    sum += pair * weight_derivative(r, re) / r * rij;
+                    sum += pair * kernel.derivative(r) / r * rij;
                 });
                 return hamiltonian * sum;
             }
@@ -67,8 +66,8 @@ pub fn correct(
                     minimum
                 }
             };
-            grid.for_each_neighbour(i, pi, positions, |j, rij, r2| {
-                sum += (pressures[j] - reference) * weight(r2.sqrt(), re) / r2 * rij;
+            grid.for_each_candidate(i, pi, positions, |j, rij, r2| {
+                sum += (pressures[j] - reference) * kernel.weight(r2.sqrt()) / r2 * rij;
             });
             coefficient * sum
         });

@@ -37,15 +37,12 @@ pub fn predict(
         .zip(wall_offsets.as_deref())
         .map(|(eta, offsets)| ViscousOperator {
             walls_hold_stress: params.walls_hold_stress,
-            ..ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.re)
+            ..ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.kernel())
         });
-    explicit_accelerations(
-        &params,
-        &kinds,
-        operator.as_ref(),
-        &velocities,
-        &mut accelerations,
-    );
+    let stress = operator
+        .as_ref()
+        .map(|operator| |i| operator.sums(&velocities, i).0);
+    explicit_accelerations(&params, &kinds, stress, &mut accelerations);
     apply_velocity_change(
         &mut positions,
         &mut velocities,
@@ -79,13 +76,14 @@ pub fn predict_implicit(
             &viscosities,
             &kinds,
             &wall_offsets,
-            params.lattice.re,
+            params.lattice.kernel(),
         )
     };
-    explicit_accelerations(&params, &kinds, Some(&operator), &velocities, &mut accelerations);
+    viscous_solve::store_rows(&operator, &kinds, &mut scratch);
+    let stress = |i| scratch.stored_sum(i, &velocities);
+    explicit_accelerations(&params, &kinds, Some(stress), &mut accelerations);
     let c = params.lattice.laplacian_coefficient() * clock.dt / params.density;
-    let (iterations, residual) =
-        viscous_solve::solve(&operator, c, &kinds, &mut accelerations, &mut scratch, &solver);
+    let (iterations, residual) = viscous_solve::solve(c, &kinds, &mut accelerations, &mut scratch, &solver);
     stats.iterations = iterations;
     stats.residual = residual;
     stats.solves += 1;
@@ -110,18 +108,17 @@ pub fn predict_implicit(
 }
 
 /// a_i = g + (div tau)_i(u^k) / rho for material particles (g alone without a stress
-/// term), zero elsewhere.
+/// term), zero elsewhere; `stress(i)` is sum_j W_ij (u^k_j - u^k_i).
 fn explicit_accelerations(
     params: &SolverParameters,
     kinds: &[Kind],
-    operator: Option<&ViscousOperator>,
-    velocities: &[DVec2],
+    stress: Option<impl Fn(usize) -> DVec2 + Sync>,
     accelerations: &mut [DVec2],
 ) {
     let g = params.gravity;
     let laplacian = params.lattice.laplacian_coefficient() / params.density;
-    gather_accelerations(accelerations, kinds, |i| match operator {
-        Some(operator) => g + laplacian * operator.sums(velocities, i).0,
+    gather_accelerations(accelerations, kinds, |i| match &stress {
+        Some(stress) => g + laplacian * stress(i),
         None => g,
     });
 }

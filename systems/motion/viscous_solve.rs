@@ -22,8 +22,12 @@
 //!   with the extrapolation 0.96 % and 0.27 % (tests/viscous.rs; a cap of 10 gave 0.87 % at
 //!   h/DL = 20, 1.5 as Morris et al. 7.8 %).
 //!
-//! [`ViscousOperator::sums`] is its one neighbour loop: the explicit predictor and the
-//! conjugate gradients below both call it.
+//! [`ViscousOperator::for_each_weight`] is its one neighbour loop: the explicit predictor
+//! sums over it, and the implicit one stores its W_ij once per step ([`store_rows`];
+//! positions and viscosities are fixed through the solve), takes L(u^k) and every CG
+//! product from the stored rows: a sparse product, not a neighbour search with a kernel, a
+//! viscosity mean and a no-slip factor per pair (measured: README, performance). The rows
+//! cost 12 bytes per pair of a material particle.
 //!
 //! Backward Euler in the stress term, eta lagged from the stress stage (one Picard
 //! linearisation per step):
@@ -59,10 +63,11 @@
 //!
 //! Every dot product is summed per fixed chunk of `CHUNK` particles into a preallocated
 //! partials buffer and then over the chunks in order, so the solve is independent of the
-//! thread count. All vectors live in [`ViscousScratch`], sized once.
+//! thread count. All vectors live in [`ViscousScratch`], sized once; the stored rows of a
+//! chunk grow with headroom when its pairs outgrow them, so a settled run stops allocating.
 
 use crate::grid::NeighbourGrid;
-use crate::kernel::weight;
+use crate::kernel::Kernel;
 use crate::particles::Kind;
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
@@ -80,8 +85,8 @@ pub struct ViscousOperator<'a> {
     pub kinds: &'a [Kind],
     /// Boundary particles' offsets to their wall line, for the no-slip extrapolation.
     pub wall_offsets: &'a [DVec2],
-    /// Support radius r_e (m).
-    pub re: f64,
+    /// The weight function.
+    pub kernel: Kernel,
     /// Whether boundary particles hold a viscosity of their own (`WallModel::Extrapolated`);
     /// false from [`ViscousOperator::new`].
     pub walls_hold_stress: bool,
@@ -94,7 +99,7 @@ impl<'a> ViscousOperator<'a> {
         eta: &'a [f64],
         kinds: &'a [Kind],
         wall_offsets: &'a [DVec2],
-        re: f64,
+        kernel: Kernel,
     ) -> Self {
         Self {
             grid,
@@ -102,18 +107,18 @@ impl<'a> ViscousOperator<'a> {
             eta,
             kinds,
             wall_offsets,
-            re,
+            kernel,
             walls_hold_stress: false,
         }
     }
 
-    /// (sum_j W_ij (v_j - v_i), sum_j W_ij) at particle `i`, over all its neighbours.
+    /// Calls `f(j, W_ij)` for the neighbours of particle `i` (and candidates with
+    /// W_ij = 0), in the grid's order.
     #[inline(always)]
-    pub fn sums(&self, v: &[DVec2], i: usize) -> (DVec2, f64) {
-        let (vi, eta_i) = (v[i], self.eta[i]);
-        let (mut sum, mut diagonal) = (DVec2::ZERO, 0.0);
+    pub fn for_each_weight(&self, i: usize, mut f: impl FnMut(usize, f64)) {
+        let eta_i = self.eta[i];
         self.grid
-            .for_each_neighbour(i, self.positions[i], self.positions, |j, rij, r2| {
+            .for_each_candidate(i, self.positions[i], self.positions, |j, rij, r2| {
                 let eta_ij = match self.kinds[j] {
                     Kind::Material => 0.5 * (eta_i + self.eta[j]),
                     _ if self.walls_hold_stress => {
@@ -121,10 +126,19 @@ impl<'a> ViscousOperator<'a> {
                     }
                     _ => eta_i * no_slip_factor(rij, self.wall_offsets[j]),
                 };
-                let w = eta_ij * weight(r2.sqrt(), self.re);
-                sum += w * (v[j] - vi);
-                diagonal += w;
+                f(j, eta_ij * self.kernel.weight(r2.sqrt()));
             });
+    }
+
+    /// (sum_j W_ij (v_j - v_i), sum_j W_ij) at particle `i`, over all its neighbours.
+    #[inline(always)]
+    pub fn sums(&self, v: &[DVec2], i: usize) -> (DVec2, f64) {
+        let vi = v[i];
+        let (mut sum, mut diagonal) = (DVec2::ZERO, 0.0);
+        self.for_each_weight(i, |j, w| {
+            sum += w * (v[j] - vi);
+            diagonal += w;
+        });
         (sum, diagonal)
     }
 }
@@ -176,7 +190,8 @@ pub struct ViscousSolveStats {
 }
 
 /// The CG vectors, one entry per particle, sized for the particle count when the solver is
-/// installed (gates only remove particles, so it never grows).
+/// installed (gates only remove particles, so it never grows), and the stored rows, sized
+/// for a quarter more pairs than the lattice has.
 #[derive(Resource, Debug)]
 pub struct ViscousScratch {
     residual: Vec<DVec2>,
@@ -186,18 +201,115 @@ pub struct ViscousScratch {
     inverse_diagonal: Vec<f64>,
     /// Per-chunk partial dot products, up to three (each per component) a pass.
     partials: Vec<[DVec2; 3]>,
+    /// The operator's rows, one block per chunk.
+    rows: Vec<StoredRows>,
+}
+
+/// The nonzero W_ij of one chunk's rows (material particles; a boundary particle's row is
+/// empty), stored in the neighbour loop's order, so that sums over them are bit for bit
+/// those of [`ViscousOperator::sums`].
+#[derive(Debug, Default)]
+struct StoredRows {
+    /// Row l of the chunk is `ends[l - 1]..ends[l]` (from 0 for l = 0).
+    ends: Vec<u32>,
+    neighbours: Vec<u32>,
+    weights: Vec<f64>,
+    /// D_ii = sum_j W_ij of each row.
+    diagonals: Vec<f64>,
+}
+
+impl StoredRows {
+    fn with_rows(rows: usize, pairs: usize) -> Self {
+        Self {
+            ends: Vec::with_capacity(rows),
+            neighbours: Vec::with_capacity(pairs),
+            weights: Vec::with_capacity(pairs),
+            diagonals: Vec::with_capacity(rows),
+        }
+    }
+
+    /// Stores the rows of particles `first..first + count`.
+    fn store(&mut self, operator: &ViscousOperator, kinds: &[Kind], first: usize, count: usize) {
+        self.ends.clear();
+        self.neighbours.clear();
+        self.weights.clear();
+        self.diagonals.clear();
+        for (i, &kind) in kinds.iter().enumerate().skip(first).take(count) {
+            let mut diagonal = 0.0;
+            if kind == Kind::Material {
+                operator.for_each_weight(i, |j, w| {
+                    if w != 0.0 {
+                        self.neighbours.push(j as u32);
+                        self.weights.push(w);
+                        diagonal += w;
+                    }
+                });
+            }
+            self.ends.push(self.neighbours.len() as u32);
+            self.diagonals.push(diagonal);
+        }
+        self.keep_headroom();
+    }
+
+    /// Room for half as many pairs again once they fill four fifths of the storage: the
+    /// pair count of a chunk wanders by a few percent from step to step.
+    fn keep_headroom(&mut self) {
+        let len = self.neighbours.len();
+        if 5 * len > 4 * self.neighbours.capacity() {
+            self.neighbours.reserve(len / 2);
+            self.weights.reserve(len / 2);
+        }
+    }
+
+    /// sum_j W_ij (v_j - v_i) over row `l` of the chunk, particle `i`.
+    #[inline(always)]
+    fn row_sum(&self, l: usize, i: usize, v: &[DVec2]) -> DVec2 {
+        let start = if l == 0 { 0 } else { self.ends[l - 1] as usize };
+        let end = self.ends[l] as usize;
+        let vi = v[i];
+        let mut sum = DVec2::ZERO;
+        for (&j, &w) in self.neighbours[start..end].iter().zip(&self.weights[start..end]) {
+            sum += w * (v[j as usize] - vi);
+        }
+        sum
+    }
 }
 
 impl ViscousScratch {
-    pub fn new(particles: usize) -> Self {
+    /// For `particles` particles with `lattice_neighbours` neighbours each inside the
+    /// initial lattice.
+    pub fn new(particles: usize, lattice_neighbours: usize) -> Self {
         Self {
             residual: vec![DVec2::ZERO; particles],
             direction: vec![DVec2::ZERO; particles],
             product: vec![DVec2::ZERO; particles],
             inverse_diagonal: vec![1.0; particles],
             partials: vec![[DVec2::ZERO; 3]; particles.div_ceil(CHUNK)],
+            rows: (0..particles.div_ceil(CHUNK))
+                .map(|_| StoredRows::with_rows(CHUNK, CHUNK * lattice_neighbours * 5 / 4))
+                .collect(),
         }
     }
+
+    /// sum_j W_ij (v_j - v_i) at particle `i` from the stored rows (zero for a boundary
+    /// particle).
+    #[inline(always)]
+    pub fn stored_sum(&self, i: usize, v: &[DVec2]) -> DVec2 {
+        self.rows[i / CHUNK].row_sum(i % CHUNK, i, v)
+    }
+}
+
+/// Stores the operator's rows for this step's positions and viscosities, for
+/// [`ViscousScratch::stored_sum`] and [`solve`].
+pub fn store_rows(operator: &ViscousOperator, kinds: &[Kind], scratch: &mut ViscousScratch) {
+    let n = kinds.len();
+    scratch.rows[..n.div_ceil(CHUNK)]
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(chunk, rows)| {
+            let first = chunk * CHUNK;
+            rows.store(operator, kinds, first, CHUNK.min(n - first));
+        });
 }
 
 /// The sums of the per-chunk partials, in chunk order.
@@ -213,11 +325,10 @@ fn ratio(a: DVec2, b: DVec2) -> DVec2 {
     DVec2::new(safe(a.x, b.x), safe(a.y, b.y))
 }
 
-/// Solves A a = a_e in place: `accelerations` holds a_e on entry (zero on boundary
-/// particles) and a on exit. `c` is (2 D_m / (lambda n0)) dt / rho. Returns the iterations
-/// taken and the final relative residual.
+/// Solves A a = a_e in place, A from the rows [`store_rows`] stored: `accelerations` holds
+/// a_e on entry (zero on boundary particles) and a on exit. `c` is (2 D_m / (lambda n0))
+/// dt / rho. Returns the iterations taken and the final relative residual.
 pub fn solve(
-    operator: &ViscousOperator,
     c: f64,
     kinds: &[Kind],
     accelerations: &mut [DVec2],
@@ -232,6 +343,7 @@ pub fn solve(
         product,
         inverse_diagonal,
         partials,
+        rows,
     } = scratch;
     // Residual, search direction, A p, and M^-1.
     let (r, p, q, m) = (
@@ -240,7 +352,7 @@ pub fn solve(
         &mut product[..n],
         &mut inverse_diagonal[..n],
     );
-    let partials = &mut partials[..chunks];
+    let (partials, rows) = (&mut partials[..chunks], &rows[..chunks]);
 
     // Start from the explicit predictor, x = a_e: r = a_e - A a_e = c sum_j W_ij (x_j - x_i).
     {
@@ -248,9 +360,9 @@ pub fn solve(
         r.par_chunks_mut(CHUNK)
             .zip(p.par_chunks_mut(CHUNK))
             .zip(m.par_chunks_mut(CHUNK))
-            .zip(partials.par_iter_mut())
+            .zip(partials.par_iter_mut().zip(rows.par_iter()))
             .enumerate()
-            .for_each(|(chunk, (((r, p), m), partial))| {
+            .for_each(|(chunk, (((r, p), m), (partial, rows)))| {
                 *partial = [DVec2::ZERO; 3];
                 for l in 0..r.len() {
                     let i = chunk * CHUNK + l;
@@ -258,9 +370,8 @@ pub fn solve(
                         (r[l], p[l], m[l]) = (DVec2::ZERO, DVec2::ZERO, 1.0);
                         continue;
                     }
-                    let (sum, d) = operator.sums(x, i);
-                    r[l] = c * sum;
-                    m[l] = 1.0 / (1.0 + c * d);
+                    r[l] = c * rows.row_sum(l, i, x);
+                    m[l] = 1.0 / (1.0 + c * rows.diagonals[l]);
                     p[l] = m[l] * r[l];
                     partial[0] += x[i] * x[i];
                     partial[1] += r[l] * p[l];
@@ -281,14 +392,14 @@ pub fn solve(
         {
             let p = &*p;
             q.par_chunks_mut(CHUNK)
-                .zip(partials.par_iter_mut())
+                .zip(partials.par_iter_mut().zip(rows.par_iter()))
                 .enumerate()
-                .for_each(|(chunk, (q, partial))| {
+                .for_each(|(chunk, (q, (partial, rows)))| {
                     *partial = [DVec2::ZERO; 3];
                     for (l, q) in q.iter_mut().enumerate() {
                         let i = chunk * CHUNK + l;
                         *q = if kinds[i] == Kind::Material {
-                            p[i] - c * operator.sums(p, i).0
+                            p[i] - c * rows.row_sum(l, i, p)
                         } else {
                             DVec2::ZERO
                         };
@@ -395,7 +506,7 @@ mod tests {
                 &self.eta,
                 &self.kinds,
                 &self.wall_offsets,
-                RE,
+                Kernel::new(RE),
             )
         }
 
@@ -447,12 +558,13 @@ mod tests {
         let cloud = Cloud::new();
         let b = cloud.material_vector(|i| DVec2::new((i as f64).sin(), 1.0));
         let mut x = b.clone();
-        let mut scratch = ViscousScratch::new(b.len());
+        let mut scratch = ViscousScratch::new(b.len(), 50);
         let solver = ViscousSolver {
             tolerance: 1e-10,
             max_iterations: 500,
         };
-        let (iterations, residual) = solve(&cloud.operator(), C, &cloud.kinds, &mut x, &mut scratch, &solver);
+        store_rows(&cloud.operator(), &cloud.kinds, &mut scratch);
+        let (iterations, residual) = solve(C, &cloud.kinds, &mut x, &mut scratch, &solver);
         assert!(
             iterations > 1 && iterations < 500 && residual <= 1e-10,
             "{iterations} iterations, residual {residual:.2e}"

@@ -47,7 +47,6 @@
 //! Positions (r*). Writes: ContinuityDensities, ContinuityPositions, ContinuityScratch.
 
 use crate::grid::NeighbourGrid;
-use crate::kernel::{weight, weight_derivative};
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{ContinuityDensities, ContinuityPositions, Kind, Kinds, Positions};
 use crate::scene::NumberDensity;
@@ -78,10 +77,11 @@ pub fn integrate_continuity(
         unreachable!("scheduled only with the continuity density");
     };
     let lattice = &params.lattice;
-    let (re, c0) = (lattice.re, params.sound_speed);
+    let (kernel, c0) = (lattice.kernel(), params.sound_speed);
     let divergence = -1.0 / lattice.derivative_moment;
-    let diffusivity = clock.dt * diffusion * 0.5 * re * c0 * lattice.laplacian_coefficient();
-    let (n0, stiffening) = (lattice.n0, params.tait_exponent - 1.0);
+    let diffusivity = clock.dt * diffusion * 0.5 * lattice.re * c0 * lattice.laplacian_coefficient();
+    let (half_inverse_n0, stiffening) = (0.5 / lattice.n0, params.tait_exponent - 1.0);
+    let n0 = lattice.n0;
     let hydrostatic = n0 / (c0 * c0) * params.gravity;
     let scratch = &mut *scratch;
     scratch.displacements.resize(positions.len(), DVec2::ZERO);
@@ -108,10 +108,10 @@ pub fn integrate_continuity(
             let (mut compression, mut spread) = (0.0, 0.0);
             grid.for_each_neighbour(i, positions[i], &positions, |j, rij, r2| {
                 let r = r2.sqrt();
-                compression += weight_derivative(r, re) / r * (displacements[j] - di).dot(rij);
+                compression += kernel.derivative(r) / r * (displacements[j] - di).dot(rij);
                 if material && kinds[j] == Kind::Material {
-                    let slope = 1.0 - stiffening * (0.5 * (old[j] + ni) / n0 - 1.0);
-                    spread += (old[j] - ni - slope * hydrostatic.dot(rij)) * weight(r, re);
+                    let slope = 1.0 - stiffening * ((old[j] + ni) * half_inverse_n0 - 1.0);
+                    spread += (old[j] - ni - slope * hydrostatic.dot(rij)) * kernel.weight(r);
                 }
             });
             *n = ni * (1.0 - divergence * compression) + diffusivity * spread;

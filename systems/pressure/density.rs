@@ -9,7 +9,6 @@
 //! Reads: SolverParameters, NeighbourGrid, Kinds, Positions (r*). Writes: NumberDensities.
 
 use crate::grid::NeighbourGrid;
-use crate::kernel::weight;
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, Kinds, NumberDensities, Positions};
 use crate::scene::NumberDensity;
@@ -24,7 +23,7 @@ pub fn number_density(
     positions: Res<Positions>,
     mut densities: ResMut<NumberDensities>,
 ) {
-    let (re, n0) = (params.lattice.re, params.lattice.n0);
+    let (kernel, n0) = (params.lattice.kernel(), params.lattice.n0);
     let summation = params.number_density == NumberDensity::Summation;
     let needed = |kind| match kind {
         Kind::Material => true,
@@ -41,8 +40,8 @@ pub fn number_density(
                 return;
             }
             let mut sum = 0.0;
-            grid.for_each_neighbour(i, positions[i], &positions, |_, _, r2| {
-                sum += weight(r2.sqrt(), re);
+            grid.for_each_candidate(i, positions[i], &positions, |_, _, r2| {
+                sum += kernel.weight(r2.sqrt());
             });
             *n = sum;
         });

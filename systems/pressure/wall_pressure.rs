@@ -19,7 +19,6 @@
 //! particles), WallPressureScratch.
 
 use crate::grid::NeighbourGrid;
-use crate::kernel::weight;
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, Kinds, Positions, Pressures};
 use crate::systems::CHUNK;
@@ -38,7 +37,7 @@ pub fn extrapolate_wall_pressure(
     mut pressures: ResMut<Pressures>,
     mut scratch: ResMut<WallPressureScratch>,
 ) {
-    let (re, rho_g) = (params.lattice.re, params.density * params.gravity);
+    let (kernel, rho_g) = (params.lattice.kernel(), params.density * params.gravity);
     let material = &pressures.0;
     scratch.0.resize(material.len(), 0.0);
     scratch
@@ -52,9 +51,9 @@ pub fn extrapolate_wall_pressure(
                 return;
             }
             let (mut sum, mut weights) = (0.0, 0.0);
-            grid.for_each_neighbour(i, positions[i], &positions, |j, rij, r2| {
+            grid.for_each_candidate(i, positions[i], &positions, |j, rij, r2| {
                 if kinds[j] == Kind::Material {
-                    let w = weight(r2.sqrt(), re);
+                    let w = kernel.weight(r2.sqrt());
                     sum += (material[j] - rho_g.dot(rij)) * w;
                     weights += w;
                 }

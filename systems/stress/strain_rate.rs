@@ -23,7 +23,7 @@
 //! StrainRates (material particles, and boundary particles where walls hold a stress).
 
 use crate::grid::NeighbourGrid;
-use crate::kernel::{DIMENSIONS, weight};
+use crate::kernel::DIMENSIONS;
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, Kinds, Positions, StrainRates, SymmetricTensor, Velocities, WallOffsets};
 use crate::systems::CHUNK;
@@ -44,7 +44,7 @@ pub fn strain_rate(
     wall_offsets: Res<WallOffsets>,
     mut strain_rates: ResMut<StrainRates>,
 ) {
-    let (re, n0) = (params.lattice.re, params.lattice.n0);
+    let (kernel, n0) = (params.lattice.kernel(), params.lattice.n0);
     let lattice_scale = n0 / DIMENSIONS;
     let singular = SINGULAR * lattice_scale * lattice_scale;
     let (positions, velocities) = (&positions.0, &velocities.0);
@@ -60,7 +60,7 @@ pub fn strain_rate(
             let ui = velocities[i];
             let (mut moments, mut shear) = (DMat2::ZERO, DMat2::ZERO);
             grid.for_each_neighbour(i, positions[i], positions, |j, rij, r2| {
-                let w = weight(r2.sqrt(), re) / r2;
+                let w = kernel.weight(r2.sqrt()) / r2;
                 let du = match kinds[j] {
                     Kind::Material => velocities[j] - ui,
                     _ if boundary => velocities[j] - ui,
