@@ -182,6 +182,7 @@ impl Simulation {
                 pressure::wall_pressure::extrapolate_wall_pressure,
             );
         }
+        world.insert_resource(motion::corrector::CorrectorScratch::default());
         step.add(Stage::Corrector, "corrector", motion::corrector::correct);
         if let Some(collision) = &scene.solver.collision {
             world.insert_resource(motion::collision::CollisionModel(collision.clone()));

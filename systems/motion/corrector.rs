@@ -6,11 +6,13 @@
 //! with p^_i = min(p_i, min_j p_j) for `MinimumPressure` (always repulsive; Koshizuka & Oka
 //! 1996) or p^_i = p_i for `Plain`. The `Hamiltonian` form divides by the number density
 //! that fed the equation of state (n*, or the continuity density when the scene asks for
-//! it), so that its work is the rate of that density's energy.
+//! it), so that its work is the rate of that density's energy; each particle's p / n^2 is
+//! computed once, before the pair loop, which then divides only by |r_ij|.
 //!
 //! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Pressures, NumberDensities or
 //! ContinuityDensities.
-//! Writes: Accelerations (the pressure acceleration), Velocities, Positions.
+//! Writes: Accelerations (the pressure acceleration), Velocities, Positions,
+//! CorrectorScratch (p / n^2).
 
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::NeighbourGrid;
@@ -19,8 +21,15 @@ use crate::particles::{
     Accelerations, ContinuityDensities, Kinds, NumberDensities, Positions, Pressures, Velocities,
 };
 use crate::scene::PressureGradient;
+use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
+use rayon::prelude::*;
+
+/// Each particle's p / n^2 for the Hamiltonian form (resized to the particle count, so
+/// allocated once).
+#[derive(Resource, Default)]
+pub struct CorrectorScratch(Vec<f64>);
 
 pub fn correct(
     params: Res<SolverParameters>,
@@ -33,6 +42,7 @@ pub fn correct(
     mut accelerations: ResMut<Accelerations>,
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
+    mut scratch: ResMut<CorrectorScratch>,
 ) {
     let kernel = params.lattice.kernel();
     let coefficient = -params.lattice.gradient_coefficient() / params.density;
@@ -42,14 +52,24 @@ pub fn correct(
     {
         let densities = continuity.as_deref().map_or(&densities.0, |c| &c.0);
         let (positions, pressures) = (&positions.0, &pressures.0);
+        if form == PressureGradient::Hamiltonian {
+            scratch.0.resize(pressures.len(), 0.0);
+            scratch
+                .0
+                .par_iter_mut()
+                .zip(pressures.par_iter().zip(densities.par_iter()))
+                .with_min_len(CHUNK)
+                .for_each(|(scaled, (p, n))| *scaled = p / (n * n));
+        }
+        let scaled = &scratch.0;
         gather_accelerations(&mut accelerations, &kinds, |i| {
             let pi = positions[i];
             let mut sum = DVec2::ZERO;
             if form == PressureGradient::Hamiltonian {
-                let own = pressures[i] / (densities[i] * densities[i]);
+                let own = scaled[i];
                 grid.for_each_candidate(i, pi, positions, |j, rij, r2| {
                     let r = r2.sqrt();
-                    let pair = own + pressures[j] / (densities[j] * densities[j]);
+                    let pair = own + scaled[j];
                     sum += pair * kernel.derivative(r) / r * rij;
                 });
                 return hamiltonian * sum;
