@@ -165,12 +165,6 @@ fn density_summation(bencher: Bencher, particles: usize) {
     bench_system(bencher, particles, prepare, pressure::density::number_density);
 }
 
-/// n* over the material particles only, as a scene with the continuity density computes it.
-#[divan::bench(args = sizes(), sample_count = 30)]
-fn density_surface_tag(bencher: Bencher, particles: usize) {
-    bench_system(bencher, particles, unchanged, pressure::density::number_density);
-}
-
 #[divan::bench(args = sizes(), sample_count = 30)]
 fn density_continuity(bencher: Bencher, particles: usize) {
     bench_system(

@@ -134,13 +134,12 @@ pub fn neighbour_pairs(sim: &Simulation) -> PairCounts {
     counts
 }
 
-/// The pairs a system of the bench scene visits in a step, where it loops over pairs: the
-/// gathers of material particles (strain rate, predictor, n*, which the continuity density
-/// leaves to material particles, corrector, collision) and the continuity density, which
-/// runs over every particle.
+/// The pairs a system of the bench scene visits in a step, where it loops over the support:
+/// the gathers of material particles (strain rate, predictor, corrector) and the continuity
+/// density, which runs over every particle. (The collision guard looks only DL / 2 far.)
 fn pairs_visited(system: &str, pairs: PairCounts) -> Option<u64> {
     match system {
-        "strain rate" | "predictor" | "number density" | "corrector" | "collision" => Some(pairs.material),
+        "strain rate" | "predictor" | "corrector" => Some(pairs.material),
         "continuity density" => Some(pairs.all()),
         _ => None,
     }

@@ -150,13 +150,9 @@ impl Simulation {
             }
             _ => step.add(Stage::Predictor, "predictor", motion::predictor::predict),
         }
-        step.add(
-            Stage::Density,
-            "number density",
-            pressure::density::number_density,
-        );
         if let NumberDensity::Continuity { .. } = scene.solver.density {
-            // After the summation, which still tags the free surface; n0 on the lattice.
+            // Its pass also sums n* of the material particles, which tags the free surface;
+            // n0 on the lattice.
             ColumnRegistry::insert(&mut world, ContinuityDensities(vec![params.lattice.n0; n]));
             let initial = world.resource::<Positions>().0.clone();
             ColumnRegistry::insert(&mut world, ContinuityPositions(initial));
@@ -165,6 +161,12 @@ impl Simulation {
                 Stage::Density,
                 "continuity density",
                 pressure::continuity::integrate_continuity,
+            );
+        } else {
+            step.add(
+                Stage::Density,
+                "number density",
+                pressure::density::number_density,
             );
         }
         step.add(

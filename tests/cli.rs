@@ -142,13 +142,7 @@ fn bench_prints_every_system_with_its_pair_rate_and_shares_that_add_up() {
         (shares - 100.0).abs() < 0.5,
         "shares add up to {shares} %\n{report}"
     );
-    for system in [
-        "strain rate",
-        "predictor",
-        "number density",
-        "continuity density",
-        "corrector",
-    ] {
+    for system in ["strain rate", "predictor", "continuity density", "corrector"] {
         assert!(
             pair_systems.iter().any(|s| s == system),
             "{system} has a pair rate\n{report}"

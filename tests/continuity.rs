@@ -40,10 +40,12 @@ fn continuity_columns_and_system_exist_only_when_asked() {
     let continuity = Simulation::new(&block("Continuity()")).unwrap();
     assert!(continuity.column::<ContinuityDensities>().is_some());
     assert!(continuity.column::<ContinuityPositions>().is_some());
-    // After the summation, which still tags the free surface, and before the pressure.
+    // Its pass also sums the n* that tags the free surface (no summation pass of its own),
+    // before the surface tag and the pressure.
     let schedule = continuity.schedule();
+    assert!(!schedule.iter().any(|s| s.ends_with("number density")));
     let at = |name: &str| schedule.iter().position(|s| s.ends_with(name)).unwrap();
-    assert!(at("number density") < at("continuity density") && at("continuity density") < at("free surface"));
+    assert!(at("predictor") < at("continuity density") && at("continuity density") < at("free surface"));
 }
 
 #[test]

@@ -43,12 +43,18 @@
 //! Without diffusion the density noise of a settled packing scatters layer pressures by up
 //! to 8 % (README, Status).
 //!
+//! Free-surface number density: the same pass also sums n*_i = sum_j w_ij (eq. 11) of the
+//! material particles, which then only tags the free surface (eq. 14), so that no pass of
+//! `density.rs` of its own is needed (n0 elsewhere, as there). Measured on `talus bench`:
+//! the step 8 % faster (README, performance).
+//!
 //! Reads: SolverParameters, SimClock (dt, for the diffusion), NeighbourGrid, Kinds,
-//! Positions (r*). Writes: ContinuityDensities, ContinuityPositions, ContinuityScratch.
+//! Positions (r*). Writes: ContinuityDensities, NumberDensities (material particles' n*),
+//! ContinuityPositions, ContinuityScratch.
 
 use crate::grid::NeighbourGrid;
 use crate::parameters::{SimClock, SolverParameters};
-use crate::particles::{ContinuityDensities, ContinuityPositions, Kind, Kinds, Positions};
+use crate::particles::{ContinuityDensities, ContinuityPositions, Kind, Kinds, NumberDensities, Positions};
 use crate::scene::NumberDensity;
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
@@ -70,6 +76,7 @@ pub fn integrate_continuity(
     kinds: Res<Kinds>,
     positions: Res<Positions>,
     mut densities: ResMut<ContinuityDensities>,
+    mut number_densities: ResMut<NumberDensities>,
     mut previous: ResMut<ContinuityPositions>,
     mut scratch: ResMut<ContinuityScratch>,
 ) {
@@ -101,20 +108,26 @@ pub fn integrate_continuity(
     scratch
         .densities
         .par_iter_mut()
+        .zip(number_densities.par_iter_mut())
         .enumerate()
         .with_min_len(CHUNK)
-        .for_each(|(i, n)| {
+        .for_each(|(i, (n, surface))| {
             let (di, ni, material) = (displacements[i], old[i], kinds[i] == Kind::Material);
-            let (mut compression, mut spread) = (0.0, 0.0);
+            let (mut compression, mut spread, mut sum) = (0.0, 0.0, 0.0);
             grid.for_each_neighbour(i, positions[i], &positions, |j, rij, r2| {
                 let r = r2.sqrt();
                 compression += kernel.derivative(r) / r * (displacements[j] - di).dot(rij);
-                if material && kinds[j] == Kind::Material {
-                    let slope = 1.0 - stiffening * ((old[j] + ni) * half_inverse_n0 - 1.0);
-                    spread += (old[j] - ni - slope * hydrostatic.dot(rij)) * kernel.weight(r);
+                if material {
+                    let w = kernel.weight(r);
+                    sum += w;
+                    if kinds[j] == Kind::Material {
+                        let slope = 1.0 - stiffening * ((old[j] + ni) * half_inverse_n0 - 1.0);
+                        spread += (old[j] - ni - slope * hydrostatic.dot(rij)) * w;
+                    }
                 }
             });
             *n = ni * (1.0 - divergence * compression) + diffusivity * spread;
+            *surface = if material { sum } else { n0 };
         });
     std::mem::swap(&mut densities.0, &mut scratch.densities);
     previous.copy_from_slice(&positions);

@@ -3,8 +3,9 @@
 //! Computed for material and wall particles (walls need a pressure). Ghost particles only
 //! fill the support and get n0, except with the Hamiltonian pressure force, where every
 //! boundary particle carries the pressure of its own number density (see
-//! `equation_of_state.rs`). With the continuity density (`continuity.rs`) n* only tags the
-//! free surface (eq. 14), so it is computed for material particles alone.
+//! `equation_of_state.rs`). With the continuity density n* only tags the free surface
+//! (eq. 14), and `continuity.rs` sums it for the material particles in its own pass: this
+//! system then runs only for the initial state (material particles alone, as there).
 //!
 //! Reads: SolverParameters, NeighbourGrid, Kinds, Positions (r*). Writes: NumberDensities.
 
