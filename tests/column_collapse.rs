@@ -5,6 +5,7 @@
 //! continuum simulations of Lagree, Staron & Popinet 2011 are set up. The Runout probe gives
 //! the fronts, heights and energies.
 
+use talus::plot::{LinePanel, Series, line_panels};
 use talus::probes::{RunoutSummary, runout_summary};
 use talus::{Scene, Simulation};
 
@@ -128,7 +129,6 @@ fn lube_runout(a: f64) -> f64 {
 /// cone). At 1 s, 7 tau_c of the a = 2 column: the columns of these experiments stop within
 /// about 3 tau_c.
 #[test]
-#[ignore = "slow (6 minutes on 2 cores); passes: a = 0.5 keeps 1.000 H_0, a = 2 falls to 0.593 H_0, both at rest by 1 s (README, Status)"]
 fn deposits_follow_the_aspect_ratio_regimes() {
     let (low, _) = run(&column(0.5, 1.0));
     let (high, _) = run(&column(2.0, 1.0));
@@ -159,23 +159,55 @@ fn deposits_follow_the_aspect_ratio_regimes() {
 
 /// The runout table of README, Status: (L - L_0) / L_0 and H / L_0 at t = 3 tau_c,
 /// tau_c = sqrt(H_0 / g), when the columns of the experiments have stopped, against the final
-/// values of Lube et al. 2005, for a = 0.5 to 6.
+/// values of Lube et al. 2005, for a = 0.5 to 6; and its plot, the README's
+/// scenes/images/runout_against_aspect_ratio.png.
 #[test]
-#[ignore = "measurement: 13 minutes on a loaded 2-core machine; prints the table"]
+#[ignore = "measurement: 2 minutes on 2 cores; prints the table, draws the README's plot"]
 fn runout_against_aspect_ratio() {
     println!("| a | t = 3 tau_c (s) | (L - L_0) / L_0 | Lube 2005 | H / L_0 | Lube 2005 | E_k / its peak |");
     println!("|---|---|---|---|---|---|---|");
+    let lube_height = |a: f64| if a < 1.15 { a } else { a.powf(0.4) };
+    let (mut runouts, mut heights) = (Vec::new(), Vec::new());
     for a in [0.5, 1.0, 2.0, 3.0, 4.0, 6.0] {
         let end = 3.0 * (a * LENGTH / GRAVITY).sqrt();
         let (s, energies) = run(&column(a, end));
-        let lube_height = if a < 1.15 { a } else { a.powf(0.4) };
+        let runout = s.runout.1.unwrap();
         println!(
-            "| {a} | {end:.3} | {:.2} | {:.2} | {:.3} | {:.3} | {:.3} |",
-            s.runout.1.unwrap(),
+            "| {a} | {end:.3} | {runout:.2} | {:.2} | {:.3} | {:.3} | {:.3} |",
             lube_runout(a),
             s.final_height / LENGTH,
-            lube_height,
+            lube_height(a),
             energies.last().unwrap().1 / s.peak_kinetic,
         );
+        runouts.push((a, runout));
+        heights.push((a, s.final_height / LENGTH));
     }
+    let published = |law: &dyn Fn(f64) -> f64| Series {
+        label: "Lube et al. 2005".into(),
+        points: (0..=110)
+            .map(|k| 0.5 + 0.05 * k as f64)
+            .map(|a| (a, law(a)))
+            .collect(),
+    };
+    let simulated = |points| Series {
+        label: "Talus, 3 tau_c".into(),
+        points,
+    };
+    line_panels(
+        "scenes/images/runout_against_aspect_ratio.png".as_ref(),
+        "Column collapse against a back wall: runout and final height against aspect ratio",
+        &[
+            LinePanel {
+                horizontal: "a = H_0 / L_0",
+                vertical: "(L - L_0) / L_0",
+                series: vec![simulated(runouts), published(&lube_runout)],
+            },
+            LinePanel {
+                horizontal: "a = H_0 / L_0",
+                vertical: "H / L_0",
+                series: vec![simulated(heights), published(&lube_height)],
+            },
+        ],
+    )
+    .unwrap();
 }
