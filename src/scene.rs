@@ -827,8 +827,9 @@ impl Scene {
     /// and checked again. PATH is a dotted path of field names (`solver.courant`), array
     /// indices (`blocks.0.max`) and, optionally, enum variant names: a field of the variant an
     /// enum holds is found without naming it (`material.rheology.mu_s`). VALUE is JSON (a
-    /// number, `true`, `[0.1, 0.2]` for a pair, `null` for none) or else a bare word, read as a
-    /// string (a unit variant such as `Summation`, a name). An error names the override.
+    /// number, `true`, `[0.1, 0.2]` for a pair, `null` for none, which RON's `None` also
+    /// spells) or else a bare word, read as a string (a unit variant such as `Summation`, a
+    /// name). An error names the override.
     pub fn with_overrides(&self, overrides: &[String]) -> Result<Scene, String> {
         if overrides.is_empty() {
             return Ok(self.clone());
@@ -841,8 +842,11 @@ impl Scene {
                 ));
             };
             let (path, value) = (path.trim(), value.trim());
-            let value =
-                serde_json::from_str(value).unwrap_or_else(|_| serde_json::Value::String(value.into()));
+            // A scene file writes an absent option `None`; no variant of the scene has that name.
+            let value = match value {
+                "None" => serde_json::Value::Null,
+                _ => serde_json::from_str(value).unwrap_or_else(|_| serde_json::Value::String(value.into())),
+            };
             *field_at(&mut tree, path).map_err(|e| format!("--set {set}: {e}"))? = value;
         }
         let scene: Scene =

@@ -42,6 +42,17 @@ fn overrides_equal_the_edited_file() {
     assert_eq!(overridden, edited);
 }
 
+/// An option is removed with JSON's `null` or RON's `None`, as the scene file would write it.
+#[test]
+fn an_option_is_removed_with_none_or_null() {
+    let base = chute();
+    assert!(base.reference.is_some());
+    for none in ["None", "null"] {
+        let removed = set(&base, &[&format!("reference={none}")]).unwrap();
+        assert_eq!(removed.reference, None, "reference={none}");
+    }
+}
+
 #[test]
 fn an_override_to_the_same_value_changes_no_bit() {
     let base = chute();
