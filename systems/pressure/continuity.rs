@@ -46,7 +46,7 @@
 //! Free-surface number density: the same pass also sums n*_i = sum_j w_ij (eq. 11) of the
 //! material particles, which then only tags the free surface (eq. 14), so that no pass of
 //! `density.rs` of its own is needed (n0 elsewhere, as there). Measured on `talus bench`:
-//! the step 8 % faster (README, performance).
+//! the step 12 % faster (README, performance).
 //!
 //! Reads: SolverParameters, SimClock (dt, for the diffusion), NeighbourGrid, Kinds,
 //! Positions (r*). Writes: ContinuityDensities, NumberDensities (material particles' n*),
