@@ -142,22 +142,11 @@ impl NeighbourGrid {
         reach: f64,
         mut f: impl FnMut(usize, DVec2, f64),
     ) {
-        // The ranges first, then one flat loop over them: `f` and its sums stay in registers.
-        let mut ranges = [(0u32, 0u32, 0.0); MAX_RANGES];
-        let count = self.query_ranges(pi, reach, &mut ranges);
-        for &(start, end, shift) in &ranges[..count] {
-            for &j in &self.entries[start as usize..end as usize] {
-                let j = j as usize;
-                if j == i {
-                    continue;
-                }
-                let rij = DVec2::new(positions[j].x + shift - pi.x, positions[j].y - pi.y);
-                let r2 = rij.length_squared();
-                if r2 < radius2 {
-                    f(j, rij, r2);
-                }
+        self.for_each_candidate_of(i, pi, positions, reach, |j, rij, r2| {
+            if r2 < radius2 {
+                f(j, rij, r2);
             }
-        }
+        });
     }
 
     /// Calls `f(j, r_ij, r_ij^2)` for every candidate `j != i` of the query, in the order of
@@ -172,10 +161,24 @@ impl NeighbourGrid {
         i: usize,
         pi: DVec2,
         positions: &[DVec2],
+        f: impl FnMut(usize, DVec2, f64),
+    ) {
+        self.for_each_candidate_of(i, pi, positions, self.reach, f);
+    }
+
+    /// The one candidate loop: the ranges first, then one flat loop over them, so that `f`
+    /// and its sums stay in registers.
+    #[inline(always)]
+    fn for_each_candidate_of(
+        &self,
+        i: usize,
+        pi: DVec2,
+        positions: &[DVec2],
+        reach: f64,
         mut f: impl FnMut(usize, DVec2, f64),
     ) {
         let mut ranges = [(0u32, 0u32, 0.0); MAX_RANGES];
-        let count = self.query_ranges(pi, self.reach, &mut ranges);
+        let count = self.query_ranges(pi, reach, &mut ranges);
         for &(start, end, shift) in &ranges[..count] {
             for &j in &self.entries[start as usize..end as usize] {
                 let j = j as usize;
