@@ -278,12 +278,29 @@ mod tests {
         let positions = scatter(500, 1.0);
         let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, 0.12, 0.1, false);
         grid.rebuild(&positions);
+        assert_finds_brute_force_pairs(&grid, &positions, 0.1, None);
+    }
+
+    /// Every particle's neighbours from `grid` at `positions` are those within `re` by brute
+    /// force (minimum image along x for a `period`).
+    fn assert_finds_brute_force_pairs(
+        grid: &NeighbourGrid,
+        positions: &[DVec2],
+        re: f64,
+        period: Option<f64>,
+    ) {
         for (i, &pi) in positions.iter().enumerate() {
             let mut found = Vec::new();
-            grid.for_each_neighbour(i, pi, &positions, |j, _, _| found.push(j));
+            grid.for_each_neighbour(i, pi, positions, |j, _, _| found.push(j));
             found.sort();
             let expected: Vec<usize> = (0..positions.len())
-                .filter(|&j| j != i && positions[j].distance_squared(pi) < 0.01)
+                .filter(|&j| {
+                    let mut d = positions[j] - pi;
+                    if let Some(period) = period {
+                        d.x -= period * (d.x / period).round();
+                    }
+                    j != i && d.length_squared() < re * re
+                })
                 .collect();
             assert_eq!(found, expected, "particle {i}");
         }
@@ -303,19 +320,7 @@ mod tests {
             .collect();
         let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, re + skin, re, true);
         grid.rebuild(&built);
-        for (i, &pi) in moved.iter().enumerate() {
-            let mut found = Vec::new();
-            grid.for_each_neighbour(i, pi, &moved, |j, _, _| found.push(j));
-            found.sort();
-            let expected: Vec<usize> = (0..moved.len())
-                .filter(|&j| {
-                    let mut d = moved[j] - pi;
-                    d.x -= d.x.round();
-                    j != i && d.length_squared() < re * re
-                })
-                .collect();
-            assert_eq!(found, expected, "particle {i}");
-        }
+        assert_finds_brute_force_pairs(&grid, &moved, re, Some(1.0));
     }
 
     #[test]
