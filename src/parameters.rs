@@ -1,7 +1,9 @@
 //! Resources shared by the systems: the solver's constants and the clock.
 
 use crate::kernel::LatticeConstants;
-use crate::scene::{NumberDensity, PressureGradient, Scene, SoundSpeed, TimeStep, ViscousTerm, WallModel};
+use crate::scene::{
+    NumberDensity, PressureGradient, Scene, SoundSpeed, TimeStep, ViscosityMean, ViscousTerm, WallModel,
+};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -33,6 +35,8 @@ pub struct SolverParameters {
     pub number_density: NumberDensity,
     /// Whether boundary particles hold a stress of their own (`WallModel::Extrapolated`).
     pub walls_hold_stress: bool,
+    /// The viscous operator's pair viscosity.
+    pub viscosity_mean: ViscosityMean,
     /// Domain corners (m).
     pub domain_min: DVec2,
     pub domain_max: DVec2,
@@ -69,6 +73,10 @@ impl SolverParameters {
             viscous_term: scene.solver.viscous_term.clone(),
             number_density: scene.solver.density.clone(),
             walls_hold_stress: scene.solver.walls == WallModel::Extrapolated,
+            viscosity_mean: scene
+                .solver
+                .viscosity_mean
+                .unwrap_or_else(|| scene.material.rheology.viscosity_mean()),
             domain_min: DVec2::new(scene.domain.min.0, scene.domain.min.1),
             domain_max: DVec2::new(scene.domain.max.0, scene.domain.max.1),
             period_x: scene

@@ -398,6 +398,18 @@ pub enum MuIRegularisation {
 }
 
 impl Rheology {
+    /// The pair viscosity the rheology is measured with: harmonic for the yield-stress
+    /// fluids, whose eta is never zero and spans decades across a plug's edge (Herschel-
+    /// Bulkley plug flow at h/DL = 40: 4.7 % off the exact profile, against 22.9 % with the
+    /// arithmetic mean); arithmetic otherwise (a mu(I) layer with the harmonic mean ran away
+    /// at 3.7 m/s, where Bagnold's surface speed is 0.42 m/s: README, Status).
+    pub fn viscosity_mean(&self) -> ViscosityMean {
+        match self {
+            Rheology::Bingham { .. } | Rheology::HerschelBulkley { .. } => ViscosityMean::Harmonic,
+            _ => ViscosityMean::Arithmetic,
+        }
+    }
+
     /// The mu(I) rheology of glass beads (Jop et al. 2006), every constant at its default.
     pub fn glass_beads() -> Rheology {
         ron::from_str("MuI()").expect("every mu(I) field has a default")
@@ -534,6 +546,23 @@ pub struct Solver {
     /// stress of their own. Default: `Continuity`.
     #[serde(default)]
     pub walls: WallModel,
+    /// The viscosity eta_ij a pair of particles sees in the viscous operator. Default: the
+    /// rheology's, [`Rheology::viscosity_mean`].
+    #[serde(default)]
+    pub viscosity_mean: Option<ViscosityMean>,
+}
+
+/// How the viscous operator pairs two particles' viscosities
+/// (`systems/motion/viscous_solve.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ViscosityMean {
+    /// (eta_i + eta_j) / 2: keeps a pair coupled where one side has eta = 0 (a mu(I)
+    /// material's free surface), but lets a stiff plug drag its sheared neighbours.
+    Arithmetic,
+    /// 2 eta_i eta_j / (eta_i + eta_j) (Shakibaeinia & Jin 2011): the soft side governs, as
+    /// in layers in series, so a yield-stress fluid's plug ends where it yields.
+    Harmonic,
 }
 
 /// How wall and ghost particles take part in pressure and stress (physics.md, "Free surface

@@ -8,9 +8,17 @@
 //!   u(s) = n / (n + 1) K^(-1/n) / G [ (G h/2 - tau_y)^((n+1)/n) - (G s - tau_y)^((n+1)/n) ]
 //! for s >= s0, and the plug moves at u(s0). n = 1, K = eta_p is Bingham's closed form,
 //!   u(s) = [ (G h/2 - tau_y)^2 - (G s - tau_y)^2 ] / (2 eta_p G).
+//! The regularised laws the scenes run have a steady profile of their own, which the
+//! discretisation converges to: G s = eta(gamma) gamma for the shear rate gamma(s), and
+//! u(s) = integral of gamma from s to h/2 (computed here by bisection and quadrature). The
+//! tests measure both: the distance to the ideal law, and the convergence to the regularised
+//! one.
 
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::systems::motion::viscous_solve::ViscousSolveStats;
+use talus::systems::stress::ShearRateLaw;
+use talus::systems::stress::herschel_bulkley1926_papanastasiou::HerschelBulkleyRheology;
+use talus::systems::stress::papanastasiou1987_bingham::BinghamRheology;
 use talus::{Scene, Simulation};
 
 /// Channel width h between the wall lines (m).
@@ -60,13 +68,63 @@ fn channel(rows: usize, rheology: &str, end_time: f64) -> Scene {
     Scene::parse("plug_flow.ron".as_ref(), &text).unwrap()
 }
 
-/// The exact steady profile of a Herschel-Bulkley fluid (module comment), u_x at height y.
-fn exact(y: f64, consistency: f64, flow_index: f64) -> f64 {
-    let g = DENSITY * GRAVITY * SLOPE_DEG.to_radians().sin();
+/// The driving stress gradient G = rho g_x (Pa/m).
+fn stress_gradient() -> f64 {
+    DENSITY * GRAVITY * SLOPE_DEG.to_radians().sin()
+}
+
+/// The exact steady profile of an ideal Herschel-Bulkley fluid (module comment), u_x at
+/// height y.
+fn ideal(y: f64, consistency: f64, flow_index: f64) -> f64 {
+    let g = stress_gradient();
     let s = (y - 0.5 * HEIGHT).abs().max(YIELD_STRESS / g);
     let power = (flow_index + 1.0) / flow_index;
     flow_index / (flow_index + 1.0) * consistency.powf(-1.0 / flow_index) / g
         * ((0.5 * g * HEIGHT - YIELD_STRESS).powf(power) - (g * s - YIELD_STRESS).powf(power))
+}
+
+/// The steady profile of the regularised `law` itself, tabulated at `POINTS` + 1 distances
+/// s_k = k h / (2 POINTS) from the centre line.
+struct RegularisedProfile(Vec<f64>);
+
+const POINTS: usize = 4000;
+
+impl RegularisedProfile {
+    fn new(law: &impl ShearRateLaw) -> Self {
+        let g = stress_gradient();
+        let ds = 0.5 * HEIGHT / POINTS as f64;
+        // eta(gamma) gamma grows with gamma for every law here: bisect for G s.
+        let shear_rate = |stress: f64| {
+            let (mut lo, mut hi) = (0.0, 1.0);
+            while law.viscosity(hi) * hi < stress {
+                hi *= 2.0;
+            }
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if law.viscosity(mid) * mid < stress {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let rates: Vec<f64> = (0..=POINTS).map(|k| shear_rate(g * k as f64 * ds)).collect();
+        // Trapezoids from the wall (u = 0 at s = h/2) inwards.
+        let mut u = vec![0.0; POINTS + 1];
+        for k in (0..POINTS).rev() {
+            u[k] = u[k + 1] + 0.5 * ds * (rates[k] + rates[k + 1]);
+        }
+        Self(u)
+    }
+
+    /// u_x at height y, interpolated linearly.
+    fn at(&self, y: f64) -> f64 {
+        let x = ((y - 0.5 * HEIGHT).abs() / (0.5 * HEIGHT) * POINTS as f64).min(POINTS as f64);
+        let k = (x as usize).min(POINTS - 1);
+        let f = x - k as f64;
+        (1.0 - f) * self.0[k] + f * self.0[k + 1]
+    }
 }
 
 /// Relative L2 error of the material particles' u_x against `profile(y)`.
@@ -87,77 +145,151 @@ fn l2_error(sim: &Simulation, profile: impl Fn(f64) -> f64) -> f64 {
     (error / norm).sqrt()
 }
 
-/// Runs the channel to steady state and returns the error against `exact`, printing it
-/// with the cost.
-fn steady_error(rows: usize, rheology: &str, consistency: f64, flow_index: f64) -> f64 {
-    let scene = channel(rows, rheology, 0.1);
+/// The two yield-stress laws of the tests, as the scene writes them and as constants.
+trait PlugLaw: ShearRateLaw + Sized {
+    fn scene_text(&self) -> String;
+    /// (K, n) of the ideal law.
+    fn ideal_constants(&self) -> (f64, f64);
+}
+
+impl PlugLaw for BinghamRheology {
+    fn scene_text(&self) -> String {
+        format!(
+            "Bingham(plastic_viscosity: {}, yield_stress: {}, regularisation: {})",
+            self.plastic_viscosity, self.yield_stress, self.regularisation
+        )
+    }
+    fn ideal_constants(&self) -> (f64, f64) {
+        (self.plastic_viscosity, 1.0)
+    }
+}
+
+impl PlugLaw for HerschelBulkleyRheology {
+    fn scene_text(&self) -> String {
+        format!(
+            "HerschelBulkley(consistency: {}, flow_index: {}, yield_stress: {}, regularisation: {}, viscosity_cap: {:e})",
+            self.consistency, self.flow_index, self.yield_stress, self.regularisation, self.viscosity_cap
+        )
+    }
+    fn ideal_constants(&self) -> (f64, f64) {
+        (self.consistency, self.flow_index)
+    }
+}
+
+/// Relative L2 distance of the regularised law's profile to the ideal law's, across the
+/// channel.
+fn regularisation_distance(regularised: &RegularisedProfile, consistency: f64, flow_index: f64) -> f64 {
+    let (mut error, mut norm) = (0.0, 0.0);
+    for k in 0..=POINTS {
+        let y = 0.5 * HEIGHT * k as f64 / POINTS as f64;
+        let expected = ideal(y, consistency, flow_index);
+        error += (regularised.at(y) - expected).powi(2);
+        norm += expected * expected;
+    }
+    (error / norm).sqrt()
+}
+
+/// Relative L2 errors at steady state (t = 0.1 s): against the ideal law and against the
+/// regularised law's own profile.
+struct SteadyErrors {
+    ideal: f64,
+    regularised: f64,
+}
+
+/// Runs the channel to steady state and returns its errors, printing them with the cost.
+fn steady_errors(rows: usize, law: &impl PlugLaw, mean: Option<&str>) -> SteadyErrors {
+    let mut scene = channel(rows, &law.scene_text(), 0.1);
+    if let Some(mean) = mean {
+        scene.solver.viscosity_mean = ron::from_str(mean).unwrap();
+    }
+    let regularised = RegularisedProfile::new(law);
+    let (consistency, flow_index) = law.ideal_constants();
     let mut sim = Simulation::new(&scene).unwrap();
     let mut errors = Vec::new();
     for t in [0.05, 0.1] {
         sim.run_until(t).unwrap();
-        errors.push(l2_error(&sim, |y| exact(y, consistency, flow_index)));
+        errors.push(l2_error(&sim, |y| ideal(y, consistency, flow_index)));
     }
+    let to_regularised = l2_error(&sim, |y| regularised.at(y));
     let s = *sim.world.resource::<ViscousSolveStats>();
     println!(
-        "{rheology}, h/DL = {rows}: relative L2 error {:.4} at t = 0.05 s, {:.4} at 0.1 s; {} steps, {:.1} CG iterations a step, {} unconverged",
+        "{}, h/DL = {rows}, {} mean: relative L2 error against the ideal law {:.4} at t = 0.05 s, {:.4} at 0.1 s; against the regularised law's profile {to_regularised:.4} (the regularised profile is {:.4} off the ideal); {} steps, {:.1} CG iterations a step, {} unconverged",
+        law.scene_text(),
+        mean.unwrap_or("the rheology's"),
         errors[0],
         errors[1],
+        regularisation_distance(&regularised, consistency, flow_index),
         sim.clock().step,
         s.total_iterations as f64 / s.solves as f64,
         s.unconverged
     );
     assert_eq!(s.unconverged, 0);
-    errors[1]
+    SteadyErrors {
+        ideal: errors[1],
+        regularised: to_regularised,
+    }
 }
 
-fn bingham(regularisation: f64) -> String {
-    format!(
-        "Bingham(plastic_viscosity: {PLASTIC_VISCOSITY}, yield_stress: {YIELD_STRESS}, regularisation: {regularisation})"
-    )
+const BINGHAM: BinghamRheology = BinghamRheology {
+    plastic_viscosity: PLASTIC_VISCOSITY,
+    yield_stress: YIELD_STRESS,
+    regularisation: REGULARISATION,
+};
+
+fn herschel_bulkley(regularisation: f64) -> HerschelBulkleyRheology {
+    HerschelBulkleyRheology {
+        consistency: CONSISTENCY,
+        flow_index: FLOW_INDEX,
+        yield_stress: YIELD_STRESS,
+        regularisation,
+        viscosity_cap: 2e4,
+    }
 }
 
-fn herschel_bulkley(regularisation: f64) -> String {
-    format!(
-        "HerschelBulkley(consistency: {CONSISTENCY}, flow_index: {FLOW_INDEX}, yield_stress: {YIELD_STRESS}, regularisation: {regularisation}, viscosity_cap: 2e4)"
-    )
-}
-
-/// The error at h/DL = 20 and 40: below 10 % at 40, and at least halving from 20 to 40.
-/// The viscous operator takes the arithmetic mean of a pair's viscosities, so a sheared
-/// particle within r_e of the plug is dragged by the plug's eta ~ tau_y m: the plug looks
-/// r_e wider than it is, an error that falls with DL (README, Status).
-fn converges(rheology: &str, consistency: f64, flow_index: f64) {
-    let coarse = steady_error(20, rheology, consistency, flow_index);
-    let fine = steady_error(40, rheology, consistency, flow_index);
+/// At h/DL = 20 and 40, with the rheology's pair mean (harmonic): within 10 % of the ideal
+/// law at 40, and converging to the regularised law's own profile, the error at least
+/// halving from 20 to 40 (the distance between the two profiles does not fall with DL).
+fn converges(law: &impl PlugLaw) {
+    let coarse = steady_errors(20, law, None);
+    let fine = steady_errors(40, law, None);
     assert!(
-        fine < 0.10,
-        "h/DL = 40: relative L2 error {fine:.4} (target 0.10)"
+        fine.ideal < 0.10,
+        "h/DL = 40: relative L2 error {:.4} against the ideal law (target 0.10)",
+        fine.ideal
     );
     assert!(
-        fine < 0.5 * coarse,
-        "h/DL = 20 to 40: the error went from {coarse:.4} to {fine:.4}, not halving"
+        fine.regularised < 0.5 * coarse.regularised,
+        "h/DL = 20 to 40: the error against the regularised profile went from {:.4} to {:.4}, not halving",
+        coarse.regularised,
+        fine.regularised
     );
 }
 
 #[test]
 fn bingham_poiseuille_converges_to_the_plug_profile() {
-    converges(&bingham(REGULARISATION), PLASTIC_VISCOSITY, 1.0);
+    converges(&BINGHAM);
 }
 
 #[test]
-#[ignore = "target not met: 22.9 % at h/DL = 40 (57.3 % at 20): the plug's eta is the 2e4 Pa s cap (README, Status)"]
 fn herschel_bulkley_poiseuille_converges_to_the_power_law_plug_profile() {
-    converges(&herschel_bulkley(REGULARISATION), CONSISTENCY, FLOW_INDEX);
+    converges(&herschel_bulkley(REGULARISATION));
 }
 
-/// The README's table: both laws at h/DL = 20, 40 and 80 with m = 20 and 200 s.
+/// The README's table: both laws at h/DL = 20, 40 and 80 with m = 20 and 200 s, with each
+/// pair mean.
 #[test]
 #[ignore = "measurement: cargo test --release --test yield_stress -- --ignored --nocapture"]
-fn errors_by_resolution_and_regularisation() {
-    for m in [20.0, 200.0] {
-        for rows in [20, 40, 80] {
-            steady_error(rows, &bingham(m), PLASTIC_VISCOSITY, 1.0);
-            steady_error(rows, &herschel_bulkley(m), CONSISTENCY, FLOW_INDEX);
+fn errors_by_resolution_regularisation_and_mean() {
+    for mean in ["Some(Harmonic)", "Some(Arithmetic)"] {
+        for m in [20.0, 200.0] {
+            for rows in [20, 40, 80] {
+                let bingham = BinghamRheology {
+                    regularisation: m,
+                    ..BINGHAM
+                };
+                steady_errors(rows, &bingham, Some(mean));
+                steady_errors(rows, &herschel_bulkley(m), Some(mean));
+            }
         }
     }
 }

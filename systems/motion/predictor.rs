@@ -37,6 +37,7 @@ pub fn predict(
         .zip(wall_offsets.as_deref())
         .map(|(eta, offsets)| ViscousOperator {
             walls_hold_stress: params.walls_hold_stress,
+            viscosity_mean: params.viscosity_mean,
             ..ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.kernel())
         });
     let stress = operator
@@ -70,6 +71,7 @@ pub fn predict_implicit(
 ) {
     let operator = ViscousOperator {
         walls_hold_stress: params.walls_hold_stress,
+        viscosity_mean: params.viscosity_mean,
         ..ViscousOperator::new(
             &grid,
             &positions,

@@ -5,15 +5,23 @@
 //!   L_i(v) = (2 D_m / (lambda n0)) sum_j W_ij (v_j - v_i),   W_ij = eta_ij w_ij,
 //! which is div(eta grad v) for a smooth eta (either mean below is eta + O(r^2) at the pair's
 //! midpoint).
-//! - Between material particles, eta_ij = (eta_i + eta_j) / 2. The harmonic mean of
-//!   Shakibaeinia & Jin (2011) vanishes with either viscosity, and a mu(I) material has
-//!   eta = 0 wherever p = 0 (its free surface) and a viscosity that scatters over decades:
-//!   measured on the periodic chute at H/DL = 10, the harmonic mean let the layer accelerate
-//!   to 3.7 m/s in 1.5 s (steady Bagnold surface speed 0.42 m/s); the arithmetic mean holds it
-//!   within 8 % of Bagnold.
+//! - Between material particles, eta_ij is the mean of eta_i and eta_j that the scene's
+//!   `solver.viscosity_mean` names, by default its rheology's (`Rheology::viscosity_mean`):
+//!   - arithmetic, (eta_i + eta_j) / 2, for mu(I): the harmonic mean of Shakibaeinia & Jin
+//!     (2011) vanishes with either viscosity, and a mu(I) material has eta = 0 wherever
+//!     p = 0 (its free surface) and a viscosity that scatters over decades: measured on the
+//!     periodic chute at H/DL = 10, the harmonic mean let the layer accelerate to 3.7 m/s in
+//!     1.5 s (steady Bagnold surface speed 0.42 m/s); the arithmetic mean holds it within 8 %
+//!     of Bagnold;
+//!   - harmonic, 2 eta_i eta_j / (eta_i + eta_j), for the yield-stress fluids: with the
+//!     arithmetic mean a sheared particle within r_e of a plug (eta ~ tau_y m, 100 to 1000
+//!     times the sheared fluid's) is dragged by half the plug's viscosity, and the plug looks
+//!     r_e wider. Plane plug flow at h/DL = 20 and 40 (tests/yield_stress.rs): Bingham 32.1 %
+//!     and 9.1 % off the exact profile with the arithmetic mean, 4.5 % and 2.5 % with the
+//!     harmonic; Herschel-Bulkley 57.3 % and 22.9 %, against 19.0 % and 4.7 %.
 //! - With a wall or ghost particle j, eta_ij = beta_ij eta_i: the material particle's own
-//!   viscosity (a boundary particle has no rheology of its own), or beta_ij (eta_i + eta_j) / 2
-//!   where walls hold a stress (`WallModel::Extrapolated`), times the no-slip factor
+//!   viscosity (a boundary particle has no rheology of its own), or beta_ij times the pair
+//!   mean where walls hold a stress (`WallModel::Extrapolated`), beta the no-slip factor
 //!   beta of Morris, Fox & Zhu (1997), which makes j stand for the velocity extrapolated
 //!   linearly through the wall line, v_j = v_w - (d_j / d_i)(v_i - v_w), d the distances to
 //!   the line: beta = 1 + d_j / d_i, capped at `MAX_NO_SLIP_FACTOR`. With beta = 1 (walls at
@@ -69,6 +77,7 @@
 use crate::grid::NeighbourGrid;
 use crate::kernel::Kernel;
 use crate::particles::Kind;
+use crate::scene::ViscosityMean;
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -90,6 +99,8 @@ pub struct ViscousOperator<'a> {
     /// Whether boundary particles hold a viscosity of their own (`WallModel::Extrapolated`);
     /// false from [`ViscousOperator::new`].
     pub walls_hold_stress: bool,
+    /// How a pair's viscosities are averaged; arithmetic from [`ViscousOperator::new`].
+    pub viscosity_mean: ViscosityMean,
 }
 
 impl<'a> ViscousOperator<'a> {
@@ -109,6 +120,17 @@ impl<'a> ViscousOperator<'a> {
             wall_offsets,
             kernel,
             walls_hold_stress: false,
+            viscosity_mean: ViscosityMean::Arithmetic,
+        }
+    }
+
+    /// eta_ij of material particle i (viscosity `eta_i`) and particle j.
+    #[inline(always)]
+    fn pair_viscosity(&self, eta_i: f64, eta_j: f64) -> f64 {
+        match self.viscosity_mean {
+            ViscosityMean::Arithmetic => 0.5 * (eta_i + eta_j),
+            // Zero where both are (max keeps 0 / 0 out).
+            ViscosityMean::Harmonic => 2.0 * eta_i * eta_j / (eta_i + eta_j).max(f64::MIN_POSITIVE),
         }
     }
 
@@ -120,9 +142,9 @@ impl<'a> ViscousOperator<'a> {
         self.grid
             .for_each_candidate(i, self.positions[i], self.positions, |j, rij, r2| {
                 let eta_ij = match self.kinds[j] {
-                    Kind::Material => 0.5 * (eta_i + self.eta[j]),
+                    Kind::Material => self.pair_viscosity(eta_i, self.eta[j]),
                     _ if self.walls_hold_stress => {
-                        0.5 * (eta_i + self.eta[j]) * no_slip_factor(rij, self.wall_offsets[j])
+                        self.pair_viscosity(eta_i, self.eta[j]) * no_slip_factor(rij, self.wall_offsets[j])
                     }
                     _ => eta_i * no_slip_factor(rij, self.wall_offsets[j]),
                 };
