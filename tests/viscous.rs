@@ -7,57 +7,27 @@
 use std::time::Instant;
 use talus::kernel::LatticeConstants;
 use talus::parameters::TimeStepLimit;
-use talus::particles::{Kind, Kinds, Positions, Velocities};
+use talus::particles::Velocities;
 use talus::recording::{Recorder, read_scalars};
 use talus::systems::motion::viscous_solve::{MAX_NO_SLIP_FACTOR, ViscousSolveStats};
 use talus::{Scene, Simulation};
 
-/// Channel width h between the wall lines (m).
-const HEIGHT: f64 = 0.02;
-const DENSITY: f64 = 1000.0;
+mod common;
+use common::{DENSITY, HEIGHT, SOUND_SPEED, channel, gravity_x, l2_error};
+
 /// eta (Pa s): nu = 0.015 m^2/s, so h^2 / nu = 0.027 s.
 const VISCOSITY: f64 = 15.0;
-/// c0 (m/s): the flow's peak speed is 0.05 m/s.
-const SOUND_SPEED: f64 = 1.0;
-/// |g| and the slope: g_x = 15.0 m/s^2 along the channel; the schema refuses 90 degrees,
-/// and the g_y = -0.026 m/s^2 left compresses the fluid by 5e-4 at most.
-const GRAVITY: f64 = 15.0;
-const SLOPE_DEG: f64 = 89.9;
-/// Particles across the periodic length: the least the schema allows is 3 (r_e + DL / 2).
-const COLUMNS: usize = 16;
 /// Time to steady state, about 1.9 h^2 / nu: the slowest mode has decayed by 1e-8.
 const STEADY: f64 = 0.05;
 
 /// The Poiseuille scene with `rows` particle rows across the channel.
 fn poiseuille(rows: usize, viscous_term: &str, time_step: &str, end_time: f64) -> Scene {
-    let dl = HEIGHT / rows as f64;
-    let width = COLUMNS as f64 * dl;
-    let text = format!(
-        r#"Scene(
-            name: "poiseuille",
-            domain: Domain(min: (0.0, 0.0), max: ({width}, {HEIGHT})),
-            material: Material(density: {DENSITY}, rheology: Newtonian(viscosity: {VISCOSITY})),
-            particle_spacing: {dl},
-            blocks: [Rectangle(min: (0.0, 0.0), max: ({width}, {HEIGHT}))],
-            walls: [
-                Polyline(points: [(0.0, 0.0), ({width}, 0.0)], solid_side: Right),
-                Polyline(points: [(0.0, {HEIGHT}), ({width}, {HEIGHT})], solid_side: Left),
-            ],
-            gravity: Gravity(magnitude: {GRAVITY}, slope_deg: {SLOPE_DEG}),
-            periodic_x: true,
-            solver: Solver(
-                sound_speed: Fixed({SOUND_SPEED}),
-                time_step: {time_step},
-                viscous_term: {viscous_term},
-            ),
-            end_time: {end_time},
-        )"#
-    );
-    Scene::parse("poiseuille.ron".as_ref(), &text).unwrap()
-}
-
-fn gravity_x() -> f64 {
-    GRAVITY * SLOPE_DEG.to_radians().sin()
+    channel(
+        rows,
+        &format!("Newtonian(viscosity: {VISCOSITY})"),
+        &format!("time_step: {time_step}, viscous_term: {viscous_term}"),
+        end_time,
+    )
 }
 
 /// The exact steady profile, with no slip on the wall lines y = 0 and y = h (setup.rs puts
@@ -126,24 +96,6 @@ fn discrete_steady_state(rows: usize) -> Vec<f64> {
         u[p] = (b[p] - tail) / a[p][p];
     }
     u
-}
-
-/// Relative L2 distance of the material particles' u_x from `profile(i, y)`.
-fn l2_error(sim: &Simulation, profile: impl Fn(usize, f64) -> f64) -> f64 {
-    let (positions, velocities, kinds) = (
-        sim.column::<Positions>().unwrap(),
-        sim.column::<Velocities>().unwrap(),
-        sim.column::<Kinds>().unwrap(),
-    );
-    let (mut error, mut norm) = (0.0, 0.0);
-    for i in 0..kinds.len() {
-        if kinds[i] == Kind::Material {
-            let expected = profile(i, positions[i].y);
-            error += (velocities[i].x - expected).powi(2);
-            norm += expected * expected;
-        }
-    }
-    (error / norm).sqrt()
 }
 
 /// u_x of the discrete steady state at height y.

@@ -14,28 +14,21 @@
 //! tests measure both: the distance to the ideal law, and the convergence to the regularised
 //! one.
 
-use talus::particles::{Kind, Kinds, Positions, Velocities};
+use talus::Simulation;
 use talus::systems::motion::viscous_solve::ViscousSolveStats;
 use talus::systems::stress::ShearRateLaw;
 use talus::systems::stress::herschel_bulkley1926_papanastasiou::HerschelBulkleyRheology;
 use talus::systems::stress::papanastasiou1987_bingham::BinghamRheology;
-use talus::{Scene, Simulation};
 
-/// Channel width h between the wall lines (m).
-const HEIGHT: f64 = 0.02;
-const DENSITY: f64 = 1000.0;
-/// c0 (m/s): the flows' peak speeds are about 0.012 m/s.
-const SOUND_SPEED: f64 = 1.0;
-/// g_x = 15.0 m/s^2 along the channel (the schema refuses 90 degrees): G h / 2 = 150 Pa at
-/// the walls.
-const GRAVITY: f64 = 15.0;
-const SLOPE_DEG: f64 = 89.9;
-const COLUMNS: usize = 16;
-/// tau_y (Pa): the plug is the middle half of the channel, s0 = h / 4.
+mod common;
+use common::{DENSITY, HEIGHT, channel, gravity_x, l2_error};
+
+/// tau_y (Pa): G h / 2 = rho g_x h / 2 = 150 Pa at the walls, so the plug is the middle half
+/// of the channel, s0 = h / 4.
 const YIELD_STRESS: f64 = 75.0;
 /// Papanastasiou's m (s): tau_y m = 1500 Pa s, 100 times eta_p, so the plug shears at under
-/// 1 / m = 0.05 1/s. m = 200 s gives the plug 10 times that viscosity, and errors 3 times
-/// larger at the resolutions tested (README, Status).
+/// 1 / m = 0.05 1/s. m = 200 s gives the plug 10 times that viscosity: errors 2 to 3 times
+/// larger with the arithmetic pair mean, about the same with the harmonic (README, Status).
 const REGULARISATION: f64 = 20.0;
 /// eta_p (Pa s) of the Bingham fluid: 30 Pa s at the walls, the plug at 0.0125 m/s.
 const PLASTIC_VISCOSITY: f64 = 15.0;
@@ -44,33 +37,9 @@ const PLASTIC_VISCOSITY: f64 = 15.0;
 const CONSISTENCY: f64 = 30.0;
 const FLOW_INDEX: f64 = 0.5;
 
-/// The channel of `rheology` with `rows` particle rows across it, run to `end_time`.
-fn channel(rows: usize, rheology: &str, end_time: f64) -> Scene {
-    let dl = HEIGHT / rows as f64;
-    let width = COLUMNS as f64 * dl;
-    let text = format!(
-        r#"Scene(
-            name: "plug_flow",
-            domain: Domain(min: (0.0, 0.0), max: ({width}, {HEIGHT})),
-            material: Material(density: {DENSITY}, rheology: {rheology}),
-            particle_spacing: {dl},
-            blocks: [Rectangle(min: (0.0, 0.0), max: ({width}, {HEIGHT}))],
-            walls: [
-                Polyline(points: [(0.0, 0.0), ({width}, 0.0)], solid_side: Right),
-                Polyline(points: [(0.0, {HEIGHT}), ({width}, {HEIGHT})], solid_side: Left),
-            ],
-            gravity: Gravity(magnitude: {GRAVITY}, slope_deg: {SLOPE_DEG}),
-            periodic_x: true,
-            solver: Solver(sound_speed: Fixed({SOUND_SPEED}), viscous_term: Implicit()),
-            end_time: {end_time},
-        )"#
-    );
-    Scene::parse("plug_flow.ron".as_ref(), &text).unwrap()
-}
-
 /// The driving stress gradient G = rho g_x (Pa/m).
 fn stress_gradient() -> f64 {
-    DENSITY * GRAVITY * SLOPE_DEG.to_radians().sin()
+    DENSITY * gravity_x()
 }
 
 /// The exact steady profile of an ideal Herschel-Bulkley fluid (module comment), u_x at
@@ -127,24 +96,6 @@ impl RegularisedProfile {
     }
 }
 
-/// Relative L2 error of the material particles' u_x against `profile(y)`.
-fn l2_error(sim: &Simulation, profile: impl Fn(f64) -> f64) -> f64 {
-    let (positions, velocities, kinds) = (
-        sim.column::<Positions>().unwrap(),
-        sim.column::<Velocities>().unwrap(),
-        sim.column::<Kinds>().unwrap(),
-    );
-    let (mut error, mut norm) = (0.0, 0.0);
-    for i in 0..kinds.len() {
-        if kinds[i] == Kind::Material {
-            let expected = profile(positions[i].y);
-            error += (velocities[i].x - expected).powi(2);
-            norm += expected * expected;
-        }
-    }
-    (error / norm).sqrt()
-}
-
 /// The two yield-stress laws of the tests, as the scene writes them and as constants.
 trait PlugLaw: ShearRateLaw + Sized {
     fn scene_text(&self) -> String;
@@ -198,7 +149,7 @@ struct SteadyErrors {
 
 /// Runs the channel to steady state and returns its errors, printing them with the cost.
 fn steady_errors(rows: usize, law: &impl PlugLaw, mean: Option<&str>) -> SteadyErrors {
-    let mut scene = channel(rows, &law.scene_text(), 0.1);
+    let mut scene = channel(rows, &law.scene_text(), "viscous_term: Implicit()", 0.1);
     if let Some(mean) = mean {
         scene.solver.viscosity_mean = ron::from_str(mean).unwrap();
     }
@@ -208,9 +159,9 @@ fn steady_errors(rows: usize, law: &impl PlugLaw, mean: Option<&str>) -> SteadyE
     let mut errors = Vec::new();
     for t in [0.05, 0.1] {
         sim.run_until(t).unwrap();
-        errors.push(l2_error(&sim, |y| ideal(y, consistency, flow_index)));
+        errors.push(l2_error(&sim, |_, y| ideal(y, consistency, flow_index)));
     }
-    let to_regularised = l2_error(&sim, |y| regularised.at(y));
+    let to_regularised = l2_error(&sim, |_, y| regularised.at(y));
     let s = *sim.world.resource::<ViscousSolveStats>();
     println!(
         "{}, h/DL = {rows}, {} mean: relative L2 error against the ideal law {:.4} at t = 0.05 s, {:.4} at 0.1 s; against the regularised law's profile {to_regularised:.4} (the regularised profile is {:.4} off the ideal); {} steps, {:.1} CG iterations a step, {} unconverged",
