@@ -3,10 +3,10 @@
 //! The grid is built from the positions at the start of a step and queried with the
 //! predicted positions of the same step: a query reaches `r_e + skin`, and the skin covers the
 //! displacement of one step, which the time-step control bounds (see
-//! `systems/time/time_step.rs`). Cells are half the reach wide, and a query visits, row by
-//! row, only the cells that meet the disc of the reach around the particle: about 2 times
-//! the support's area instead of the 3.6 times of a 3 x 3 block of reach-wide cells
-//! (measured: the step 17 % faster, see the README's performance section).
+//! `systems/time/time_step.rs`). Cells are a third of the reach wide, and a query visits,
+//! row by row, only the cells that meet the disc of the reach around the particle: 1.46
+//! times the disc's area on average, against 2.86 times for a 3 x 3 block of reach-wide
+//! cells (measured: README, performance).
 //! A row's cells are one contiguous range of the sorted entries. Along a periodic x axis the
 //! cells wrap and the neighbour's offset is shifted by the period (minimum image).
 
