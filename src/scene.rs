@@ -399,10 +399,8 @@ pub enum MuIRegularisation {
 
 impl Rheology {
     /// The pair viscosity the rheology is measured with: harmonic for the yield-stress
-    /// fluids, whose eta is never zero and spans decades across a plug's edge (Herschel-
-    /// Bulkley plug flow at h/DL = 40: 4.7 % off the exact profile, against 22.9 % with the
-    /// arithmetic mean); arithmetic otherwise (a mu(I) layer with the harmonic mean ran away
-    /// at 3.7 m/s, where Bagnold's surface speed is 0.42 m/s: README, Status).
+    /// fluids, arithmetic otherwise (why, with the measurements:
+    /// `systems/motion/viscous_solve.rs`).
     pub fn viscosity_mean(&self) -> ViscosityMean {
         match self {
             Rheology::Bingham { .. } | Rheology::HerschelBulkley { .. } => ViscosityMean::Harmonic,

@@ -35,10 +35,9 @@ pub fn predict(
     let operator = viscosities
         .as_deref()
         .zip(wall_offsets.as_deref())
-        .map(|(eta, offsets)| ViscousOperator {
-            walls_hold_stress: params.walls_hold_stress,
-            viscosity_mean: params.viscosity_mean,
-            ..ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.kernel())
+        .map(|(eta, offsets)| {
+            ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.kernel())
+                .for_scene(&params)
         });
     let stress = operator
         .as_ref()
@@ -69,18 +68,15 @@ pub fn predict_implicit(
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
 ) {
-    let operator = ViscousOperator {
-        walls_hold_stress: params.walls_hold_stress,
-        viscosity_mean: params.viscosity_mean,
-        ..ViscousOperator::new(
-            &grid,
-            &positions,
-            &viscosities,
-            &kinds,
-            &wall_offsets,
-            params.lattice.kernel(),
-        )
-    };
+    let operator = ViscousOperator::new(
+        &grid,
+        &positions,
+        &viscosities,
+        &kinds,
+        &wall_offsets,
+        params.lattice.kernel(),
+    )
+    .for_scene(&params);
     viscous_solve::store_rows(&operator, &kinds, &mut scratch);
     let stress = |i| scratch.stored_sum(i, &velocities);
     explicit_accelerations(&params, &kinds, Some(stress), &mut accelerations);

@@ -21,8 +21,8 @@
 //!     harmonic; Herschel-Bulkley 57.3 % and 22.9 %, against 19.0 % and 4.7 %.
 //! - With a wall or ghost particle j, eta_ij = beta_ij eta_i: the material particle's own
 //!   viscosity (a boundary particle has no rheology of its own), or beta_ij times the pair
-//!   mean where walls hold a stress (`WallModel::Extrapolated`), beta the no-slip factor
-//!   beta of Morris, Fox & Zhu (1997), which makes j stand for the velocity extrapolated
+//!   mean where walls hold a stress (`WallModel::Extrapolated`); beta_ij is the no-slip
+//!   factor of Morris, Fox & Zhu (1997), which makes j stand for the velocity extrapolated
 //!   linearly through the wall line, v_j = v_w - (d_j / d_i)(v_i - v_w), d the distances to
 //!   the line: beta = 1 + d_j / d_i, capped at `MAX_NO_SLIP_FACTOR`. With beta = 1 (walls at
 //!   rest, the wall velocity on every row) the discrete no-slip plane sat 0.72 DL outside the
@@ -76,6 +76,7 @@
 
 use crate::grid::NeighbourGrid;
 use crate::kernel::Kernel;
+use crate::parameters::SolverParameters;
 use crate::particles::Kind;
 use crate::scene::ViscosityMean;
 use crate::systems::CHUNK;
@@ -97,9 +98,10 @@ pub struct ViscousOperator<'a> {
     /// The weight function.
     pub kernel: Kernel,
     /// Whether boundary particles hold a viscosity of their own (`WallModel::Extrapolated`);
-    /// false from [`ViscousOperator::new`].
+    /// false from [`ViscousOperator::new`], the scene's from [`ViscousOperator::for_scene`].
     pub walls_hold_stress: bool,
-    /// How a pair's viscosities are averaged; arithmetic from [`ViscousOperator::new`].
+    /// How a pair's viscosities are averaged; arithmetic from [`ViscousOperator::new`], the
+    /// scene's from [`ViscousOperator::for_scene`].
     pub viscosity_mean: ViscosityMean,
 }
 
@@ -121,6 +123,15 @@ impl<'a> ViscousOperator<'a> {
             kernel,
             walls_hold_stress: false,
             viscosity_mean: ViscosityMean::Arithmetic,
+        }
+    }
+
+    /// The operator with the scene's wall model and pair mean.
+    pub fn for_scene(self, params: &SolverParameters) -> Self {
+        Self {
+            walls_hold_stress: params.walls_hold_stress,
+            viscosity_mean: params.viscosity_mean,
+            ..self
         }
     }
 
