@@ -14,6 +14,7 @@ use crate::grid::NeighbourGrid;
 use crate::particles::{ContinuityPositions, Kind, Kinds, Positions, Velocities};
 use crate::schedule::StageTimings;
 use crate::{Scene, Simulation};
+use bevy_ecs::prelude::Mut;
 use glam::DVec2;
 use std::fmt;
 use std::time::Instant;
@@ -68,6 +69,10 @@ pub fn disordered_collapse(particles: usize) -> Result<Simulation, String> {
     for _ in 0..WARM_UP_STEPS {
         sim.step()?;
     }
+    // A step's last grid is built at r*; the pair counts and the benchmarks of single
+    // systems query at the positions the step ended with.
+    sim.world
+        .resource_scope(|world, mut grid: Mut<NeighbourGrid>| grid.rebuild(&world.resource::<Positions>().0));
     Ok(sim)
 }
 

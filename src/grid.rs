@@ -1,14 +1,20 @@
 //! Cell-linked neighbour grid, built by counting sort (physics.md; issue "The engine").
 //!
-//! The grid is built from the positions at the start of a step and queried with the
-//! predicted positions of the same step: a query reaches `r_e + skin`, and the skin covers the
-//! displacement of one step, which the time-step control bounds (see
-//! `systems/time/time_step.rs`). Cells are a third of the reach wide, and a query visits,
-//! row by row, only the cells that meet the disc of the reach around the particle: 1.46
-//! times the disc's area on average, against 2.86 times for a 3 x 3 block of reach-wide
-//! cells (measured: README, performance).
+//! The grid is built at the positions at which the support passes query it: at r^k for the
+//! strain rate and the predictor, and again at r* for the density, pressure and corrector
+//! passes (`systems/neighbours/grid.rs`). Those queries reach r_e exactly. Only the
+//! collision guard queries at positions moved since the build (r^{k+1}, after the
+//! corrector); its reach adds a skin that covers a step's displacement, which the time-step
+//! control bounds (see `systems/time/time_step.rs`). A second build costs one counting sort
+//! (about 15 ns a particle); a skin of DL / 2 on every query had cost (4.5 / 4)^2 = 1.27
+//! times the candidates in each of the four support passes (README, performance).
+//! Cells are a third of r_e wide, and a query visits, row by row, only the cells that meet
+//! the disc of the reach around the particle: 1.46 times the disc's area on average, against
+//! 2.86 times for a 3 x 3 block of reach-wide cells (measured: README, performance).
 //! A row's cells are one contiguous range of the sorted entries. Along a periodic x axis the
-//! cells wrap and the neighbour's offset is shifted by the period (minimum image).
+//! cells wrap and the neighbour's offset is shifted by the period (minimum image); positions
+//! must lie within the period when the grid is built (the periodic wrap runs before each
+//! build).
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -20,8 +26,10 @@ pub struct NeighbourGrid {
     cell_size: DVec2,
     cells_x: usize,
     cells_y: usize,
-    /// How far a query looks (m): r_e plus the skin.
-    reach: f64,
+    /// Support radius r_e (m): how far a query at the build positions looks.
+    re: f64,
+    /// How far positions may have moved since the build for `for_each_closer_than` (m).
+    skin: f64,
     /// Period along x (m) when x is periodic.
     period_x: Option<f64>,
     /// Support radius squared (m^2): pairs farther apart are not neighbours.
@@ -35,11 +43,12 @@ pub struct NeighbourGrid {
 }
 
 impl NeighbourGrid {
-    /// A grid over `[min, max]` for support `re`, whose queries reach `reach` >= `re`.
-    /// With `periodic_x`, the x extent must be the period, at least 3 reaches wide.
-    pub fn new(min: DVec2, max: DVec2, reach: f64, re: f64, periodic_x: bool) -> Self {
+    /// A grid over `[min, max]` for support `re`, whose `for_each_closer_than` queries
+    /// allow for positions moved by up to `skin` since the build. With `periodic_x`, the x
+    /// extent must be the period, at least 3 supports wide.
+    pub fn new(min: DVec2, max: DVec2, re: f64, skin: f64, periodic_x: bool) -> Self {
         let extent = max - min;
-        let min_cell = reach / CELLS_PER_REACH;
+        let min_cell = re / CELLS_PER_SUPPORT;
         let cells_x = ((extent.x / min_cell).floor() as usize).max(1);
         let cells_y = ((extent.y / min_cell).floor() as usize).max(1);
         let cell_size = DVec2::new(extent.x / cells_x as f64, extent.y / cells_y as f64);
@@ -48,7 +57,8 @@ impl NeighbourGrid {
             cell_size,
             cells_x,
             cells_y,
-            reach,
+            re,
+            skin,
             period_x: periodic_x.then_some(extent.x),
             re2: re * re,
             cell_start: vec![0; cells_x * cells_y + 1],
@@ -101,9 +111,9 @@ impl NeighbourGrid {
     }
 
     /// Calls `f(j, r_ij, r_ij^2)` for every particle `j != i` with |r_ij| < r_e, where
-    /// r_ij = r_j - r_i (minimum image along a periodic axis). `pi` is particle i's current
-    /// position; `positions` are everyone's current positions. Neighbours come row by row,
-    /// bottom to top, each row left to right (a fixed order: sums are deterministic).
+    /// r_ij = r_j - r_i (minimum image along a periodic axis). `positions` are those the grid
+    /// was built at, and `pi` is particle i's among them. Neighbours come row by row, bottom
+    /// to top, each row left to right (a fixed order: sums are deterministic).
     #[inline(always)]
     pub fn for_each_neighbour(
         &self,
@@ -112,12 +122,13 @@ impl NeighbourGrid {
         positions: &[DVec2],
         f: impl FnMut(usize, DVec2, f64),
     ) {
-        self.for_each_within(i, pi, positions, self.re2, self.reach, f);
+        self.for_each_within(i, pi, positions, self.re2, self.re, f);
     }
 
-    /// As [`Self::for_each_neighbour`], for the particles closer than `radius` <= r_e alone:
-    /// the query visits only the cells within `radius` plus the skin (collisions look
-    /// about DL / 2 far, and would otherwise test every candidate of the support).
+    /// As [`Self::for_each_neighbour`], for the particles closer than `radius` <= r_e - skin
+    /// alone, at `positions` moved by up to the skin since the build: the query visits the
+    /// cells within `radius` plus the skin (collisions look about DL / 2 far, after the
+    /// corrector has moved the particles).
     #[inline(always)]
     pub fn for_each_closer_than(
         &self,
@@ -127,9 +138,9 @@ impl NeighbourGrid {
         positions: &[DVec2],
         f: impl FnMut(usize, DVec2, f64),
     ) {
-        let radius = radius.min(self.re2.sqrt());
-        let skin = self.reach - self.re2.sqrt();
-        self.for_each_within(i, pi, positions, radius * radius, radius + skin, f);
+        // The query's reach stays within r_e, for which the ranges are sized.
+        let radius = radius.min(self.re - self.skin);
+        self.for_each_within(i, pi, positions, radius * radius, radius + self.skin, f);
     }
 
     #[inline(always)]
@@ -163,7 +174,7 @@ impl NeighbourGrid {
         positions: &[DVec2],
         f: impl FnMut(usize, DVec2, f64),
     ) {
-        self.for_each_candidate_of(i, pi, positions, self.reach, f);
+        self.for_each_candidate_of(i, pi, positions, self.re, f);
     }
 
     /// The one candidate loop: the ranges first, then one flat loop over them, so that `f`
@@ -180,19 +191,21 @@ impl NeighbourGrid {
         let mut ranges = [(0u32, 0u32, 0.0); MAX_RANGES];
         let count = self.query_ranges(pi, reach, &mut ranges);
         for &(start, end, shift) in &ranges[..count] {
+            // The range's image of particle i: r_ij = r_j - (r_i - shift e_x).
+            let origin = DVec2::new(pi.x - shift, pi.y);
             for &j in &self.entries[start as usize..end as usize] {
                 let j = j as usize;
                 if j == i {
                     continue;
                 }
-                let rij = DVec2::new(positions[j].x + shift - pi.x, positions[j].y - pi.y);
+                let rij = positions[j] - origin;
                 f(j, rij, rij.length_squared());
             }
         }
     }
 
     /// The ranges of `entries` (with their x shifts) whose cells meet the disc of radius
-    /// `reach` <= the grid's reach around `p`: per row one range, or two across a periodic
+    /// `reach` <= r_e around `p`: per row one range, or two across a periodic
     /// seam. Returns their count.
     #[inline(always)]
     fn query_ranges(&self, p: DVec2, reach: f64, ranges: &mut [(u32, u32, f64); MAX_RANGES]) -> usize {
@@ -218,8 +231,8 @@ impl NeighbourGrid {
                 count += 1;
             };
             match self.period_x {
-                // A query spans at most 2 * CELLS_PER_REACH + 1 = 7 cells and a period (at
-                // least 3 reaches: scene validation) holds at least 8: the wrapped parts
+                // A query spans at most 2 * CELLS_PER_SUPPORT + 1 = 7 cells and a period (at
+                // least 3 supports: scene validation) holds at least 8: the wrapped parts
                 // never overlap the middle one.
                 Some(period) => {
                     if lo < 0.0 {
@@ -242,9 +255,9 @@ impl NeighbourGrid {
     }
 }
 
-/// Rows a query visits at most (2 * CELLS_PER_REACH + 1), times the two ranges of a row cut
+/// Rows a query visits at most (2 * CELLS_PER_SUPPORT + 1), times the two ranges of a row cut
 /// by a periodic seam.
-const MAX_RANGES: usize = 14;
+const MAX_RANGES: usize = 2 * (2 * CELLS_PER_SUPPORT as usize + 1);
 
 /// floor(x) for |x| < 2^52 without the libm call of `f64::floor` on baseline x86-64 (no
 /// SSE4.1): exact for the cell coordinates it is used on; NaN gives 0.
@@ -254,8 +267,8 @@ fn floor(x: f64) -> f64 {
     if t > x { t - 1.0 } else { t }
 }
 
-/// Cells per reach: a query spans 2 * CELLS_PER_REACH + 1 cells at most along each axis.
-const CELLS_PER_REACH: f64 = 3.0;
+/// Cells per support radius: a query spans 2 * CELLS_PER_SUPPORT + 1 cells at most along each axis.
+const CELLS_PER_SUPPORT: f64 = 3.0;
 
 #[cfg(test)]
 mod tests {
@@ -276,22 +289,27 @@ mod tests {
     #[test]
     fn finds_exactly_the_brute_force_neighbours() {
         let positions = scatter(500, 1.0);
-        let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, 0.12, 0.1, false);
+        let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, 0.1, 0.02, false);
         grid.rebuild(&positions);
         assert_finds_brute_force_pairs(&grid, &positions, 0.1, None);
     }
 
-    /// Every particle's neighbours from `grid` at `positions` are those within `re` by brute
-    /// force (minimum image along x for a `period`).
+    /// Every particle's neighbours from `grid` at `positions` are those within `radius` by
+    /// brute force (minimum image along x for a `period`): from `for_each_neighbour` when
+    /// `radius` is the support, else from `for_each_closer_than`.
     fn assert_finds_brute_force_pairs(
         grid: &NeighbourGrid,
         positions: &[DVec2],
-        re: f64,
+        radius: f64,
         period: Option<f64>,
     ) {
         for (i, &pi) in positions.iter().enumerate() {
             let mut found = Vec::new();
-            grid.for_each_neighbour(i, pi, positions, |j, _, _| found.push(j));
+            if radius * radius == grid.re2 {
+                grid.for_each_neighbour(i, pi, positions, |j, _, _| found.push(j));
+            } else {
+                grid.for_each_closer_than(radius, i, pi, positions, |j, _, _| found.push(j));
+            }
             found.sort();
             let expected: Vec<usize> = (0..positions.len())
                 .filter(|&j| {
@@ -299,16 +317,16 @@ mod tests {
                     if let Some(period) = period {
                         d.x -= period * (d.x / period).round();
                     }
-                    j != i && d.length_squared() < re * re
+                    j != i && d.length_squared() < radius * radius
                 })
                 .collect();
             assert_eq!(found, expected, "particle {i}");
         }
     }
 
-    /// Built at one set of positions and queried at positions moved by up to the skin (as
-    /// within a step: the periodic wrap comes at its end), on a periodic axis: still every
-    /// pair within r_e, each once.
+    /// Built at one set of positions and queried, as the collision guard queries, at
+    /// positions moved by up to the skin, on a periodic axis: still every pair within the
+    /// radius, each once.
     #[test]
     fn finds_every_pair_after_moves_within_the_skin_across_a_periodic_seam() {
         let (re, skin) = (0.1, 0.02);
@@ -318,15 +336,15 @@ mod tests {
             .zip(&scatter(1600, 1.0)[800..])
             .map(|(&p, &d)| p + (d - DVec2::splat(0.5)) * skin * std::f64::consts::SQRT_2)
             .collect();
-        let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, re + skin, re, true);
+        let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, re, skin, true);
         grid.rebuild(&built);
-        assert_finds_brute_force_pairs(&grid, &moved, re, Some(1.0));
+        assert_finds_brute_force_pairs(&grid, &moved, re - skin, Some(1.0));
     }
 
     #[test]
     fn periodic_axis_finds_neighbours_across_the_seam_with_shifted_offsets() {
         let positions = vec![DVec2::new(0.01, 0.5), DVec2::new(0.99, 0.5)];
-        let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, 0.1, 0.05, true);
+        let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, 0.05, 0.0, true);
         grid.rebuild(&positions);
         let mut seen = Vec::new();
         grid.for_each_neighbour(0, positions[0], &positions, |j, rij, _| seen.push((j, rij)));

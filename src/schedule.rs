@@ -6,8 +6,8 @@
 //!  3. `Stress`       the rheology: effective viscosity (the stress slot)
 //!  4. `TimeStep`     dt from the acoustic, advection, viscous and body-force limits
 //!  5. `Predictor`    u*, r* from the stress divergence and gravity
-//!  6. `Density`      number density n* at r*, or the continuity density (its pass also
-//!     sums the material particles' n*)
+//!  6. `Density`      the neighbour grid rebuilt at r*; number density n* at r*, or the
+//!     continuity density (its pass also sums the material particles' n*)
 //!  7. `FreeSurface`  n* < beta n0
 //!  8. `Pressure`     Tait equation of state, zero on the surface, ghosts copy walls
 //!  9. `Corrector`    u^{k+1}, r^{k+1} from the pressure gradient; settling damping

@@ -24,8 +24,8 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::system::RunSystemOnce;
 use glam::DVec2;
 
-/// Grid skin in units of DL: a step may move a particle by at most C DL <= DL / 4 (the
-/// advection limit), so r_e + DL / 2 cells find every pair within r_e at r*.
+/// Grid skin in units of DL, for the collision guard's query after the corrector: a step may
+/// move a particle by at most C DL <= DL / 4 (the advection limit).
 const GRID_SKIN: f64 = 0.5;
 
 /// One system's share of a run's time.
@@ -90,12 +90,11 @@ impl Simulation {
         if scene.periodic_x {
             (lo.x, hi.x) = (params.domain_min.x, params.domain_max.x);
         }
-        let cell = params.lattice.re + GRID_SKIN * params.lattice.dl;
         world.insert_resource(NeighbourGrid::new(
             lo,
             hi,
-            cell,
             params.lattice.re,
+            GRID_SKIN * params.lattice.dl,
             scene.periodic_x,
         ));
         world.insert_resource(neighbours::reorder::ReorderInterval(scene.solver.reorder_every));
@@ -150,6 +149,20 @@ impl Simulation {
             }
             _ => step.add(Stage::Predictor, "predictor", motion::predictor::predict),
         }
+        // The density, pressure and corrector passes query at r*: the grid is rebuilt there
+        // (within the period first), so that their queries need no skin.
+        if scene.periodic_x {
+            step.add(
+                Stage::Density,
+                "periodic wrap of r*",
+                boundaries::periodic::wrap_periodic,
+            );
+        }
+        step.add(
+            Stage::Density,
+            "neighbour grid at r*",
+            neighbours::grid::build_neighbour_grid,
+        );
         if let NumberDensity::Continuity { .. } = scene.solver.density {
             // Its pass also sums n* of the material particles, which tags the free surface;
             // n0 on the lattice.

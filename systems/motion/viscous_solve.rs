@@ -521,7 +521,7 @@ mod tests {
                     eta.push(10f64.powf(4.0 * hash(3 * k + 2) - 1.0));
                 }
             }
-            let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::splat(0.16), RE + 0.005, RE, true);
+            let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::splat(0.16), RE, 0.005, true);
             grid.rebuild(&positions);
             Self {
                 positions,

@@ -1,7 +1,9 @@
-//! Neighbour grid: bins particles into cells of side >= r_e + skin by counting sort
-//! (`src/grid.rs`).
+//! Neighbour grid: bins particles into cells a third of r_e wide by counting sort
+//! (`src/grid.rs`). Scheduled twice a step: at r^k, for the strain rate and the predictor,
+//! and at r*, for the density, pressure and corrector passes, so that their queries reach
+//! r_e and no skin.
 //!
-//! Reads: Positions (r^k). Writes: NeighbourGrid.
+//! Reads: Positions (r^k or r*). Writes: NeighbourGrid.
 
 use crate::grid::NeighbourGrid;
 use crate::particles::Positions;

@@ -114,7 +114,7 @@ pub fn integrate_continuity(
         .for_each(|(i, (n, surface))| {
             let (di, ni, material) = (displacements[i], old[i], kinds[i] == Kind::Material);
             let (mut compression, mut spread, mut sum) = (0.0, 0.0, 0.0);
-            grid.for_each_neighbour(i, positions[i], &positions, |j, rij, r2| {
+            grid.for_each_candidate(i, positions[i], &positions, |j, rij, r2| {
                 let r = r2.sqrt();
                 compression += kernel.derivative(r) / r * (displacements[j] - di).dot(rij);
                 if material {

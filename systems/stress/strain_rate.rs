@@ -59,7 +59,7 @@ pub fn strain_rate(
             }
             let ui = velocities[i];
             let (mut moments, mut shear) = (DMat2::ZERO, DMat2::ZERO);
-            grid.for_each_neighbour(i, positions[i], positions, |j, rij, r2| {
+            grid.for_each_candidate(i, positions[i], positions, |j, rij, r2| {
                 let w = kernel.weight(r2.sqrt()) / r2;
                 let du = match kinds[j] {
                     Kind::Material => velocities[j] - ui,
