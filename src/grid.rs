@@ -6,7 +6,7 @@
 //! collision guard queries at positions moved since the build (r^{k+1}, after the
 //! corrector); its reach adds a skin that covers a step's displacement, which the time-step
 //! control bounds (see `systems/time/time_step.rs`). A second build costs one counting sort
-//! (about 15 ns a particle); a skin of DL / 2 on every query had cost (4.5 / 4)^2 = 1.27
+//! (17-21 ns a particle); a skin of DL / 2 on every query had cost (4.5 / 4)^2 = 1.27
 //! times the candidates in each of the four support passes (README, performance).
 //! Cells are a third of r_e wide, and a query visits, row by row, only the cells that meet
 //! the disc of the reach around the particle: 1.46 times the disc's area on average, against
