@@ -186,6 +186,12 @@ column!(
     DVec2
 );
 column!(
+    /// True for a wall or ghost particle of a free-slip wall (`Slip::FreeSlip`). Exists only
+    /// in a scene with such a wall and a rheology.
+    FreeSlipWalls,
+    bool
+);
+column!(
     /// Gate a boundary particle belongs to (index into the scene's gates), or `NO_GATE`.
     GateMembers,
     u16

@@ -435,14 +435,37 @@ pub enum Side {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Wall {
     /// A chain of segments through `points`, solid on `solid_side`.
-    Polyline { points: Vec<Point>, solid_side: Side },
+    Polyline {
+        points: Vec<Point>,
+        solid_side: Side,
+        /// Default: `NoSlip`.
+        #[serde(default)]
+        slip: Slip,
+    },
     /// A box whose inside holds the material; solid outside. `open_top` leaves the top out.
     Tank {
         min: Point,
         max: Point,
         #[serde(default)]
         open_top: bool,
+        /// Default: `NoSlip`.
+        #[serde(default)]
+        slip: Slip,
     },
+}
+
+/// How a wall holds the material along it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Slip {
+    /// The material sticks: the stress terms see the wall's velocity extrapolated through the
+    /// wall line (a rough bed, a rough plate).
+    #[default]
+    NoSlip,
+    /// The material slides freely along the wall (a smooth side wall): the wall and ghost
+    /// particles take part in the density, the pressure and the collisions, but the strain
+    /// rate and the stress divergence see them moving with each material particle, so the
+    /// wall exerts no shear stress.
+    FreeSlip,
 }
 
 /// A wall that releases the material.
@@ -1544,11 +1567,22 @@ impl Block {
 }
 
 impl Wall {
+    /// How the wall holds the material along it.
+    pub fn slip(&self) -> Slip {
+        match self {
+            Wall::Polyline { slip, .. } | Wall::Tank { slip, .. } => *slip,
+        }
+    }
+
     /// The wall as a polyline and its solid side.
     pub fn polyline(&self) -> (Vec<Point>, Side) {
         match self {
-            Wall::Polyline { points, solid_side } => (points.clone(), *solid_side),
-            Wall::Tank { min, max, open_top } => {
+            Wall::Polyline {
+                points, solid_side, ..
+            } => (points.clone(), *solid_side),
+            Wall::Tank {
+                min, max, open_top, ..
+            } => {
                 // Counter-clockwise around the inside: the solid is on the right.
                 let mut points = vec![(min.0, max.1), *min, (max.0, min.1), *max];
                 if !open_top {

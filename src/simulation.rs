@@ -4,9 +4,9 @@
 use crate::grid::NeighbourGrid;
 use crate::parameters::{Halt, SimClock, SolverParameters, Warnings};
 use crate::particles::{
-    Accelerations, Column, ColumnRegistry, ContinuityDensities, ContinuityPositions, FreeSurface,
-    FrictionFactors, GateMembers, Kind, Kinds, NumberDensities, Positions, Pressures, Velocities,
-    Viscosities, WallOffsets, WallParents,
+    Accelerations, Column, ColumnRegistry, ContinuityDensities, ContinuityPositions, FreeSlipWalls,
+    FreeSurface, FrictionFactors, GateMembers, Kind, Kinds, NumberDensities, Positions, Pressures,
+    Velocities, Viscosities, WallOffsets, WallParents,
 };
 use crate::recording::{PointFields, Recorder};
 use crate::scene::{DepthProfileSpec, NumberDensity, Probe, Scene, TimeStep, ViscousTerm, WallModel};
@@ -126,6 +126,9 @@ impl Simulation {
         );
         if world.contains_resource::<Viscosities>() {
             ColumnRegistry::insert(&mut world, WallOffsets(particles.wall_offsets));
+            if particles.free_slip.contains(&true) {
+                ColumnRegistry::insert(&mut world, FreeSlipWalls(particles.free_slip));
+            }
         }
         step.add(Stage::TimeStep, "time step", time::time_step::choose_time_step);
         match scene.solver.viscous_term {

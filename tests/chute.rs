@@ -6,7 +6,7 @@
 
 use talus::particles::{Kind, Kinds, Velocities};
 use talus::profiles::{layer_errors, rows, uniform_layer};
-use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Wall};
+use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Slip, Wall};
 use talus::systems::stress::barker_gray2017_mu_i::BarkerGrayMuIRheology;
 use talus::{Scene, Simulation};
 
@@ -27,6 +27,7 @@ fn chute(slope_deg: f64, per_depth: f64, start: f64, end_time: f64) -> Scene {
     scene.walls = vec![Wall::Polyline {
         points: vec![(0.0, 0.0), (period, 0.0)],
         solid_side: Side::Right,
+        slip: Slip::NoSlip,
     }];
     scene.gravity.slope_deg = slope_deg;
     scene.end_time = end_time;

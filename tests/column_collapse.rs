@@ -7,6 +7,7 @@
 
 use talus::plot::{LinePanel, Series, line_panels};
 use talus::probes::{RunoutSummary, runout_summary};
+use talus::scene::Slip;
 use talus::{Scene, Simulation};
 
 const LENGTH: f64 = 0.04;
@@ -23,8 +24,22 @@ const DISSIPATED: f64 = 0.32834;
 /// The column of aspect ratio `a` on a 0.5 m plate whose far end is an outlet (a grain
 /// reaching it leaves instead of stopping the run), run to `end_time`.
 fn column(a: f64, end_time: f64) -> Scene {
+    column_against(a, end_time, Slip::NoSlip)
+}
+
+/// As [`column`], with the back wall's `slip` (the floor holds the grains).
+fn column_against(a: f64, end_time: f64, back_wall: Slip) -> Scene {
     let height = a * LENGTH;
     let top = ((height + 0.04) / SPACING).round() * SPACING;
+    let walls = match back_wall {
+        Slip::NoSlip => {
+            format!("Polyline(points: [(0.0, {top}), (0.0, 0.0), (0.5, 0.0)], solid_side: Right)")
+        }
+        slip => format!(
+            "Polyline(points: [(0.0, 0.0), (0.5, 0.0)], solid_side: Right), \
+             Polyline(points: [(0.0, {top}), (0.0, 0.0)], solid_side: Right, slip: {slip:?})"
+        ),
+    };
     let text = format!(
         r#"Scene(
     name: "column_a{a}",
@@ -32,7 +47,7 @@ fn column(a: f64, end_time: f64) -> Scene {
     material: Material(density: {DENSITY}, rheology: MuI()),
     particle_spacing: {SPACING},
     blocks: [Rectangle(min: (0.0, 0.0), max: ({LENGTH}, {height}))],
-    walls: [Polyline(points: [(0.0, {top}), (0.0, 0.0), (0.5, 0.0)], solid_side: Right)],
+    walls: [{walls}],
     gates: [Gate(
         wall: Polyline(points: [({LENGTH}, 0.0), ({LENGTH}, {height})], solid_side: Right),
         release: Remove(at: 0.0),
@@ -159,28 +174,47 @@ fn deposits_follow_the_aspect_ratio_regimes() {
 
 /// The runout table of README, Status: (L - L_0) / L_0 and H / L_0 at t = 3 tau_c,
 /// tau_c = sqrt(H_0 / g), when the columns of the experiments have stopped, against the final
-/// values of Lube et al. 2005, for a = 0.5 to 6; and its plot, the README's
+/// values of Lube et al. 2005, for a = 0.5 to 6, against a no-slip back wall and a free-slip
+/// one (`slip: FreeSlip`; the floor holds the grains in both); and its plot, the README's
 /// scenes/images/runout_against_aspect_ratio.png.
 #[test]
-#[ignore = "measurement: 2 minutes on 2 cores; prints the table, draws the README's plot"]
+#[ignore = "measurement: 4 minutes on 2 cores; prints the tables, draws the README's plot"]
 fn runout_against_aspect_ratio() {
-    println!("| a | t = 3 tau_c (s) | (L - L_0) / L_0 | Lube 2005 | H / L_0 | Lube 2005 | E_k / its peak |");
-    println!("|---|---|---|---|---|---|---|");
     let lube_height = |a: f64| if a < 1.15 { a } else { a.powf(0.4) };
-    let (mut runouts, mut heights) = (Vec::new(), Vec::new());
-    for a in [0.5, 1.0, 2.0, 3.0, 4.0, 6.0] {
-        let end = 3.0 * (a * LENGTH / GRAVITY).sqrt();
-        let (s, energies) = run(&column(a, end));
-        let runout = s.runout.1.unwrap();
+    let mut runouts = Vec::new();
+    let mut heights = Vec::new();
+    for (back_wall, label) in [
+        (Slip::NoSlip, "Talus, no-slip back wall"),
+        (Slip::FreeSlip, "Talus, free-slip back wall"),
+    ] {
+        println!("{label}:");
         println!(
-            "| {a} | {end:.3} | {runout:.2} | {:.2} | {:.3} | {:.3} | {:.3} |",
-            lube_runout(a),
-            s.final_height / LENGTH,
-            lube_height(a),
-            energies.last().unwrap().1 / s.peak_kinetic,
+            "| a | t = 3 tau_c (s) | (L - L_0) / L_0 | Lube 2005 | H / L_0 | Lube 2005 | E_k / its peak |"
         );
-        runouts.push((a, runout));
-        heights.push((a, s.final_height / LENGTH));
+        println!("|---|---|---|---|---|---|---|");
+        let (mut runout_points, mut height_points) = (Vec::new(), Vec::new());
+        for a in [0.5, 1.0, 2.0, 3.0, 4.0, 6.0] {
+            let end = 3.0 * (a * LENGTH / GRAVITY).sqrt();
+            let (s, energies) = run(&column_against(a, end, back_wall));
+            let runout = s.runout.1.unwrap();
+            println!(
+                "| {a} | {end:.3} | {runout:.2} | {:.2} | {:.3} | {:.3} | {:.3} |",
+                lube_runout(a),
+                s.final_height / LENGTH,
+                lube_height(a),
+                energies.last().unwrap().1 / s.peak_kinetic,
+            );
+            runout_points.push((a, runout));
+            height_points.push((a, s.final_height / LENGTH));
+        }
+        runouts.push(Series {
+            label: label.into(),
+            points: runout_points,
+        });
+        heights.push(Series {
+            label: label.into(),
+            points: height_points,
+        });
     }
     let published = |law: &dyn Fn(f64) -> f64| Series {
         label: "Lube et al. 2005".into(),
@@ -189,10 +223,8 @@ fn runout_against_aspect_ratio() {
             .map(|a| (a, law(a)))
             .collect(),
     };
-    let simulated = |points| Series {
-        label: "Talus, 3 tau_c".into(),
-        points,
-    };
+    runouts.push(published(&lube_runout));
+    heights.push(published(&lube_height));
     line_panels(
         "scenes/images/runout_against_aspect_ratio.png".as_ref(),
         "Column collapse against a back wall: runout and final height against aspect ratio",
@@ -200,12 +232,12 @@ fn runout_against_aspect_ratio() {
             LinePanel {
                 horizontal: "a = H_0 / L_0",
                 vertical: "(L - L_0) / L_0",
-                series: vec![simulated(runouts), published(&lube_runout)],
+                series: runouts,
             },
             LinePanel {
                 horizontal: "a = H_0 / L_0",
                 vertical: "H / L_0",
-                series: vec![simulated(heights), published(&lube_height)],
+                series: heights,
             },
         ],
     )

@@ -1,6 +1,6 @@
 //! A scene gets only the systems and columns its effects need.
 
-use talus::particles::{GateMembers, Viscosities, WallParents};
+use talus::particles::{FreeSlipWalls, GateMembers, Kind, Kinds, Viscosities, WallParents};
 use talus::{Scene, Simulation};
 
 /// A block of material in a domain, with `extra` fields appended to the scene.
@@ -105,4 +105,23 @@ fn the_profile_accounts_for_every_scheduled_system_and_step() {
     assert!(profile.iter().all(|row| row.steps == 10 && row.seconds >= 0.0));
     let shares: f64 = profile.iter().map(|row| row.share).sum();
     assert!((shares - 1.0).abs() < 1e-9, "shares add up to {shares}");
+}
+
+#[test]
+fn only_a_scene_with_a_free_slip_wall_holds_the_free_slip_column() {
+    let tank = |slip: &str| format!("walls: [Tank(min: (0.0, 0.0), max: (0.2, 0.2), open_top: true{slip})]");
+    let rough = Simulation::new(&scene("Newtonian(viscosity: 1.0e-3)", &tank(""))).unwrap();
+    assert!(rough.column::<FreeSlipWalls>().is_none());
+    let smooth = Simulation::new(&scene("Newtonian(viscosity: 1.0e-3)", &tank(", slip: FreeSlip"))).unwrap();
+    let (flags, kinds) = (
+        smooth.column::<FreeSlipWalls>().unwrap(),
+        smooth.column::<Kinds>().unwrap(),
+    );
+    assert!(
+        flags
+            .iter()
+            .zip(kinds.iter())
+            .all(|(&free, &kind)| free == (kind != Kind::Material)),
+        "every wall and ghost particle of the tank slides, no material particle does"
+    );
 }

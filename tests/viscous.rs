@@ -9,6 +9,7 @@ use talus::kernel::LatticeConstants;
 use talus::parameters::TimeStepLimit;
 use talus::particles::Velocities;
 use talus::recording::{Recorder, read_scalars};
+use talus::scene::{Slip, Wall};
 use talus::systems::motion::viscous_solve::{MAX_NO_SLIP_FACTOR, ViscousSolveStats};
 use talus::{Scene, Simulation};
 
@@ -330,4 +331,31 @@ fn cost_to_steady_state_implicit_and_explicit() {
             }
         }
     }
+}
+
+/// Free-slip walls (`slip: FreeSlip`) exert no shear: started from rest, the channel's fluid
+/// accelerates as a plug, u = g_x t at every height, where no-slip walls hold back boundary
+/// layers sqrt(nu t) = 6.7 mm thick (a third of the channel) by t = 0.003 s.
+#[test]
+fn free_slip_walls_let_the_channel_accelerate_as_a_plug() {
+    let end_time = 0.003;
+    let run = |slip: Slip| {
+        let mut scene = poiseuille(20, "Implicit()", "Adaptive", end_time);
+        for wall in &mut scene.walls {
+            if let Wall::Polyline { slip: s, .. } = wall {
+                *s = slip;
+            }
+        }
+        let mut sim = Simulation::new(&scene).unwrap();
+        sim.run_until(end_time).unwrap();
+        let plug = gravity_x() * sim.time();
+        l2_error(&sim, |_, _| plug)
+    };
+    let (free, held) = (run(Slip::FreeSlip), run(Slip::NoSlip));
+    println!("relative L2 distance from the plug g_x t: free slip {free:.2e}, no slip {held:.2e}");
+    assert!(free < 1e-3, "free-slip walls: {free:.2e} from the plug");
+    assert!(
+        held > 0.05,
+        "no-slip walls must hold the fluid back: {held:.2e} from the plug"
+    );
 }

@@ -8,8 +8,8 @@
 //! `predict` takes the stress term at u^k (forward Euler); `predict_implicit` at u*
 //! (backward Euler, solved in `viscous_solve.rs`), from the same operator.
 //!
-//! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Viscosities and WallOffsets
-//! (when a rheology is scheduled); `predict_implicit` also ViscousSolver. Writes: Accelerations (the predictor's
+//! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Viscosities, WallOffsets and
+//! FreeSlipWalls (when a rheology is scheduled; the last if the scene has a free-slip wall); `predict_implicit` also ViscousSolver. Writes: Accelerations (the predictor's
 //! acceleration (u* - u^k) / dt), Velocities (u*), Positions (r*); `predict_implicit` also
 //! ViscousScratch, ViscousSolveStats and Warnings (once, if CG does not converge).
 
@@ -17,7 +17,9 @@ use super::viscous_solve::{self, ViscousOperator, ViscousScratch, ViscousSolveSt
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::NeighbourGrid;
 use crate::parameters::{SimClock, SolverParameters, Warnings};
-use crate::particles::{Accelerations, Kind, Kinds, Positions, Velocities, Viscosities, WallOffsets};
+use crate::particles::{
+    Accelerations, FreeSlipWalls, Kind, Kinds, Positions, Velocities, Viscosities, WallOffsets,
+};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
@@ -28,6 +30,7 @@ pub fn predict(
     kinds: Res<Kinds>,
     viscosities: Option<Res<Viscosities>>,
     wall_offsets: Option<Res<WallOffsets>>,
+    free_slip: Option<Res<FreeSlipWalls>>,
     mut accelerations: ResMut<Accelerations>,
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
@@ -38,6 +41,7 @@ pub fn predict(
         .map(|(eta, offsets)| {
             ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.kernel())
                 .for_scene(&params)
+                .with_free_slip(free_slip.as_deref())
         });
     let stress = operator
         .as_ref()
@@ -60,6 +64,7 @@ pub fn predict_implicit(
     kinds: Res<Kinds>,
     viscosities: Res<Viscosities>,
     wall_offsets: Res<WallOffsets>,
+    free_slip: Option<Res<FreeSlipWalls>>,
     solver: Res<ViscousSolver>,
     mut scratch: ResMut<ViscousScratch>,
     mut stats: ResMut<ViscousSolveStats>,
@@ -76,7 +81,8 @@ pub fn predict_implicit(
         &wall_offsets,
         params.lattice.kernel(),
     )
-    .for_scene(&params);
+    .for_scene(&params)
+    .with_free_slip(free_slip.as_deref());
     viscous_solve::store_rows(&operator, &kinds, &mut scratch);
     let stress = |i| scratch.stored_sum(i, &velocities);
     explicit_accelerations(&params, &kinds, Some(stress), &mut accelerations);

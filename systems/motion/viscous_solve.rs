@@ -29,6 +29,9 @@
 //!   wall line: plane Poiseuille flow was 20 % off the parabola at h/DL = 20 and 10 % at 40;
 //!   with the extrapolation 0.96 % and 0.27 % (tests/viscous.rs; a cap of 10 gave 0.87 % at
 //!   h/DL = 20, 1.5 as Morris et al. 7.8 %).
+//! - With a particle of a free-slip wall (`slip: FreeSlip`), W_ij = 0: j stands for a wall
+//!   that moves with the material particle, v_j = v_i, so the wall exerts no shear stress
+//!   (its pressure still holds the material: `corrector.rs`).
 //!
 //! [`ViscousOperator::for_each_weight`] is its one neighbour loop: the explicit predictor
 //! sums over it, and the implicit one stores its W_ij once per step ([`store_rows`];
@@ -77,7 +80,7 @@
 use crate::grid::NeighbourGrid;
 use crate::kernel::Kernel;
 use crate::parameters::SolverParameters;
-use crate::particles::Kind;
+use crate::particles::{FreeSlipWalls, Kind};
 use crate::scene::ViscosityMean;
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
@@ -103,6 +106,8 @@ pub struct ViscousOperator<'a> {
     /// How a pair's viscosities are averaged; arithmetic from [`ViscousOperator::new`], the
     /// scene's from [`ViscousOperator::for_scene`].
     pub viscosity_mean: ViscosityMean,
+    /// Which boundary particles belong to a free-slip wall; none from [`ViscousOperator::new`].
+    pub free_slip: Option<&'a [bool]>,
 }
 
 impl<'a> ViscousOperator<'a> {
@@ -123,6 +128,15 @@ impl<'a> ViscousOperator<'a> {
             kernel,
             walls_hold_stress: false,
             viscosity_mean: ViscosityMean::Arithmetic,
+            free_slip: None,
+        }
+    }
+
+    /// The operator with the scene's free-slip walls, if it has any.
+    pub fn with_free_slip(self, free_slip: Option<&'a FreeSlipWalls>) -> Self {
+        Self {
+            free_slip: free_slip.map(|f| f.as_slice()),
+            ..self
         }
     }
 
@@ -154,6 +168,7 @@ impl<'a> ViscousOperator<'a> {
             .for_each_candidate(i, self.positions[i], self.positions, |j, rij, r2| {
                 let eta_ij = match self.kinds[j] {
                     Kind::Material => self.pair_viscosity(eta_i, self.eta[j]),
+                    _ if self.free_slip.is_some_and(|slides| slides[j]) => 0.0,
                     _ if self.walls_hold_stress => {
                         self.pair_viscosity(eta_i, self.eta[j]) * no_slip_factor(rij, self.wall_offsets[j])
                     }

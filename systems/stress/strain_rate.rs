@@ -17,15 +17,20 @@
 //! the extrapolation mu = 0.458-0.465 through the lower 80 %). Only material particles get a
 //! strain rate, unless walls hold a stress (`WallModel::Extrapolated`): then a boundary
 //! particle gets one too, from its neighbours' velocities as they are (the no-slip
-//! extrapolation is the material's view of the wall).
+//! extrapolation is the material's view of the wall). The particles of a free-slip wall
+//! (`slip: FreeSlip`) stand for a wall moving with the material particle, u_j - u_i = 0: they
+//! keep the support of C_i whole, and the wall shears nothing.
 //!
-//! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, WallOffsets. Writes:
-//! StrainRates (material particles, and boundary particles where walls hold a stress).
+//! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, WallOffsets,
+//! FreeSlipWalls (if the scene has a free-slip wall). Writes: StrainRates (material
+//! particles, and boundary particles where walls hold a stress).
 
 use crate::grid::NeighbourGrid;
 use crate::kernel::DIMENSIONS;
 use crate::parameters::SolverParameters;
-use crate::particles::{Kind, Kinds, Positions, StrainRates, SymmetricTensor, Velocities, WallOffsets};
+use crate::particles::{
+    FreeSlipWalls, Kind, Kinds, Positions, StrainRates, SymmetricTensor, Velocities, WallOffsets,
+};
 use crate::systems::CHUNK;
 use crate::systems::motion::viscous_solve::no_slip_factor;
 use bevy_ecs::prelude::*;
@@ -42,8 +47,10 @@ pub fn strain_rate(
     positions: Res<Positions>,
     velocities: Res<Velocities>,
     wall_offsets: Res<WallOffsets>,
+    free_slip: Option<Res<FreeSlipWalls>>,
     mut strain_rates: ResMut<StrainRates>,
 ) {
+    let free_slip = free_slip.as_deref().map(|f| f.as_slice());
     let (kernel, n0) = (params.lattice.kernel(), params.lattice.n0);
     let lattice_scale = n0 / DIMENSIONS;
     let singular = SINGULAR * lattice_scale * lattice_scale;
@@ -64,6 +71,7 @@ pub fn strain_rate(
                 let du = match kinds[j] {
                     Kind::Material => velocities[j] - ui,
                     _ if boundary => velocities[j] - ui,
+                    _ if free_slip.is_some_and(|slides| slides[j]) => DVec2::ZERO,
                     _ => (velocities[j] - ui) * no_slip_factor(rij, wall_offsets[j]),
                 };
                 // Column b of an outer product a (x) r is a * r_b.
