@@ -291,24 +291,24 @@ mod tests {
         let positions = scatter(500, 1.0);
         let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, 0.1, 0.02, false);
         grid.rebuild(&positions);
-        assert_finds_brute_force_pairs(&grid, &positions, 0.1, None);
+        assert_finds_brute_force_pairs(&grid, &positions, None, None);
     }
 
     /// Every particle's neighbours from `grid` at `positions` are those within `radius` by
     /// brute force (minimum image along x for a `period`): from `for_each_neighbour` when
-    /// `radius` is the support, else from `for_each_closer_than`.
+    /// `radius` is `None` (the support), else from `for_each_closer_than`.
     fn assert_finds_brute_force_pairs(
         grid: &NeighbourGrid,
         positions: &[DVec2],
-        radius: f64,
+        closer_than: Option<f64>,
         period: Option<f64>,
     ) {
+        let radius = closer_than.unwrap_or(grid.re);
         for (i, &pi) in positions.iter().enumerate() {
             let mut found = Vec::new();
-            if radius * radius == grid.re2 {
-                grid.for_each_neighbour(i, pi, positions, |j, _, _| found.push(j));
-            } else {
-                grid.for_each_closer_than(radius, i, pi, positions, |j, _, _| found.push(j));
+            match closer_than {
+                None => grid.for_each_neighbour(i, pi, positions, |j, _, _| found.push(j)),
+                Some(r) => grid.for_each_closer_than(r, i, pi, positions, |j, _, _| found.push(j)),
             }
             found.sort();
             let expected: Vec<usize> = (0..positions.len())
@@ -338,7 +338,7 @@ mod tests {
             .collect();
         let mut grid = NeighbourGrid::new(DVec2::ZERO, DVec2::ONE, re, skin, true);
         grid.rebuild(&built);
-        assert_finds_brute_force_pairs(&grid, &moved, re - skin, Some(1.0));
+        assert_finds_brute_force_pairs(&grid, &moved, Some(re - skin), Some(1.0));
     }
 
     #[test]
