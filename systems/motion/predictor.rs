@@ -9,7 +9,8 @@
 //! (backward Euler, solved in `viscous_solve.rs`), from the same operator.
 //!
 //! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Viscosities, WallOffsets and
-//! FreeSlipWalls (when a rheology is scheduled; the last if the scene has a free-slip wall); `predict_implicit` also ViscousSolver. Writes: Accelerations (the predictor's
+//! FreeSlipWalls (when a rheology is scheduled; the last if the scene has a free-slip
+//! wall); `predict_implicit` also ViscousSolver. Writes: Accelerations (the predictor's
 //! acceleration (u* - u^k) / dt), Velocities (u*), Positions (r*); `predict_implicit` also
 //! ViscousScratch, ViscousSolveStats and Warnings (once, if CG does not converge).
 
@@ -40,8 +41,7 @@ pub fn predict(
         .zip(wall_offsets.as_deref())
         .map(|(eta, offsets)| {
             ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.kernel())
-                .for_scene(&params)
-                .with_free_slip(free_slip.as_deref())
+                .for_scene(&params, free_slip.as_deref())
         });
     let stress = operator
         .as_ref()
@@ -81,8 +81,7 @@ pub fn predict_implicit(
         &wall_offsets,
         params.lattice.kernel(),
     )
-    .for_scene(&params)
-    .with_free_slip(free_slip.as_deref());
+    .for_scene(&params, free_slip.as_deref());
     viscous_solve::store_rows(&operator, &kinds, &mut scratch);
     let stress = |i| scratch.stored_sum(i, &velocities);
     explicit_accelerations(&params, &kinds, Some(stress), &mut accelerations);

@@ -106,7 +106,8 @@ pub struct ViscousOperator<'a> {
     /// How a pair's viscosities are averaged; arithmetic from [`ViscousOperator::new`], the
     /// scene's from [`ViscousOperator::for_scene`].
     pub viscosity_mean: ViscosityMean,
-    /// Which boundary particles belong to a free-slip wall; none from [`ViscousOperator::new`].
+    /// Which boundary particles belong to a free-slip wall; none from [`ViscousOperator::new`],
+    /// the scene's from [`ViscousOperator::for_scene`].
     pub free_slip: Option<&'a [bool]>,
 }
 
@@ -132,19 +133,13 @@ impl<'a> ViscousOperator<'a> {
         }
     }
 
-    /// The operator with the scene's free-slip walls, if it has any.
-    pub fn with_free_slip(self, free_slip: Option<&'a FreeSlipWalls>) -> Self {
-        Self {
-            free_slip: free_slip.map(|f| f.as_slice()),
-            ..self
-        }
-    }
-
-    /// The operator with the scene's wall model and pair mean.
-    pub fn for_scene(self, params: &SolverParameters) -> Self {
+    /// The operator with the scene's wall model, pair mean and free-slip walls (the column,
+    /// where the scene has any).
+    pub fn for_scene(self, params: &SolverParameters, free_slip: Option<&'a FreeSlipWalls>) -> Self {
         Self {
             walls_hold_stress: params.walls_hold_stress,
             viscosity_mean: params.viscosity_mean,
+            free_slip: free_slip.map(|f| f.as_slice()),
             ..self
         }
     }
