@@ -8,6 +8,7 @@
 use talus::plot::{LinePanel, Series, line_panels};
 use talus::probes::{RunoutSummary, runout_summary};
 use talus::scene::Slip;
+use talus::systems::output::surface_profile::SURFACE_BIN;
 use talus::{Scene, Simulation};
 
 const LENGTH: f64 = 0.04;
@@ -29,8 +30,13 @@ fn column(a: f64, end_time: f64) -> Scene {
 
 /// As [`column`], with the back wall's `slip` (the floor holds the grains).
 fn column_against(a: f64, end_time: f64, back_wall: Slip) -> Scene {
+    column_at(a, end_time, back_wall, SPACING)
+}
+
+/// As [`column_against`], at the particle spacing `spacing` (m).
+fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
     let height = a * LENGTH;
-    let top = ((height + 0.04) / SPACING).round() * SPACING;
+    let top = ((height + 0.04) / spacing).round() * spacing;
     let walls = match back_wall {
         Slip::NoSlip => {
             format!("Polyline(points: [(0.0, {top}), (0.0, 0.0), (0.5, 0.0)], solid_side: Right)")
@@ -45,7 +51,7 @@ fn column_against(a: f64, end_time: f64, back_wall: Slip) -> Scene {
     name: "column_a{a}",
     domain: Domain(min: (0.0, 0.0), max: (0.5, {top})),
     material: Material(density: {DENSITY}, rheology: MuI()),
-    particle_spacing: {SPACING},
+    particle_spacing: {spacing},
     blocks: [Rectangle(min: (0.0, 0.0), max: ({LENGTH}, {height}))],
     walls: [{walls}],
     gates: [Gate(
@@ -242,4 +248,58 @@ fn runout_against_aspect_ratio() {
         ],
     )
     .unwrap();
+}
+
+/// The runout against the particle spacing, free-slip back wall, at 5 tau_c (every column at
+/// rest by then). The front of the probe, the extreme particle + DL / 2, is not converged:
+/// at finer spacings a tail one particle thick runs further. Where the deposit is at least
+/// two grains (2 d = 4 mm) deep, its front must converge: at a = 0.5 and 1 the change from
+/// DL = 1.25 to 0.625 mm must be smaller than from 2.5 to 1.25 mm. a = 2 is printed beside
+/// them at two spacings (the third would take 15 minutes on its own).
+#[test]
+#[ignore = "measurement: the README's resolution table (about 20 minutes on 1 core)"]
+fn runout_against_resolution() {
+    const THICK: f64 = 0.004;
+    println!(
+        "| a | DL (mm) | L_0 / DL | extreme particle: (L - L_0) / L_0 | where h >= 2 d | Lube 2005 | H / L_0 | stops at (s) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for (a, spacings) in [
+        (0.5, &[0.0025, 0.00125, 0.000625][..]),
+        (1.0, &[0.0025, 0.00125, 0.000625][..]),
+        (2.0, &[0.0025, 0.00125][..]),
+    ] {
+        let mut thick_runouts = Vec::new();
+        for &dl in spacings {
+            let scene = column_at(a, 5.0 * (a * LENGTH / GRAVITY).sqrt(), Slip::FreeSlip, dl);
+            let mut sim = Simulation::new(&scene).unwrap();
+            sim.run_until(scene.end_time).unwrap();
+            let probe = &sim.runouts()[0];
+            let s = runout_summary(probe).unwrap();
+            // The front: the far edge of the deposit's last bin at least THICK deep.
+            let bin = SURFACE_BIN * dl;
+            let last = probe
+                .surface
+                .iter()
+                .rposition(|&h| h - probe.bed >= THICK)
+                .unwrap();
+            let thick = (probe.left + (last + 1) as f64 * bin - LENGTH) / LENGTH;
+            println!(
+                "| {a} | {:.3} | {:.0} | {:.3} | {thick:.3} | {:.2} | {:.3} | {} |",
+                1e3 * dl,
+                LENGTH / dl,
+                s.runout.1.unwrap(),
+                lube_runout(a),
+                s.final_height / LENGTH,
+                s.stop_time.map_or("-".into(), |t| format!("{t:.2}")),
+            );
+            thick_runouts.push(thick);
+        }
+        if let [coarse, middle, fine] = thick_runouts[..] {
+            assert!(
+                (fine - middle).abs() < (middle - coarse).abs(),
+                "a = {a}: the front where h >= 2 d does not converge: {thick_runouts:?}"
+            );
+        }
+    }
 }
