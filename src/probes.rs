@@ -297,6 +297,11 @@ pub struct RunoutSummary {
     pub final_fronts: (f64, f64),
     /// (L_inf - L_0) / L_0 on each side; `None` on a side with no material at t = 0.
     pub runout: (Option<f64>, Option<f64>),
+    /// With `front_depth`: the final fronts where the deposit is at least that deep, from the
+    /// origin (left, right, m; 0 on a side the deposit does not reach that deep), and their
+    /// (L - L_0) / L_0 against the same L_0.
+    pub deep_fronts: Option<(f64, f64)>,
+    pub deep_runout: (Option<f64>, Option<f64>),
     /// Heights above the bed at t = 0 and at the end (m).
     pub initial_height: f64,
     pub final_height: f64,
@@ -314,7 +319,7 @@ pub struct RunoutSummary {
 
 impl RunoutSummary {
     /// The key numbers in one line of text.
-    pub fn describe(&self, stop_fraction: f64) -> String {
+    pub fn describe(&self, stop_fraction: f64, depth: Option<f64>) -> String {
         let runout = |r: Option<f64>| r.map_or("n/a".into(), |r| format!("{r:.3}"));
         let stop = match self.stop_time {
             Some(t) => format!("stops (E_k below {stop_fraction} of its peak) at t = {t:.3} s"),
@@ -323,8 +328,17 @@ impl RunoutSummary {
                 self.end_time
             ),
         };
+        let deep = match self.deep_fronts {
+            Some((left, right)) => format!(
+                "; where the deposit is at least {:.4} m deep: L = {left:.4}, {right:.4} m, runout {}, {}",
+                depth.unwrap_or(f64::NAN),
+                runout(self.deep_runout.0),
+                runout(self.deep_runout.1)
+            ),
+            None => String::new(),
+        };
         format!(
-            "L_0 = {:.4}, {:.4} m and L_inf = {:.4}, {:.4} m (left, right): runout (L_inf - L_0) / L_0 = {}, {}; H_0 = {:.4} m, H_inf = {:.4} m ({:.3} H_0); kinetic energy peak {:.3e} J/m at t = {:.3} s; dissipated {:.3e} J/m; {stop}",
+            "L_0 = {:.4}, {:.4} m and L_inf = {:.4}, {:.4} m (left, right): runout (L_inf - L_0) / L_0 = {}, {}{deep}; H_0 = {:.4} m, H_inf = {:.4} m ({:.3} H_0); kinetic energy peak {:.3e} J/m at t = {:.3} s; dissipated {:.3e} J/m; {stop}",
             self.initial_fronts.0,
             self.initial_fronts.1,
             self.final_fronts.0,
@@ -360,10 +374,29 @@ pub fn runout_summary(probe: &Runout) -> Option<RunoutSummary> {
         None => None,
     };
     let relative = |initial: f64, end: f64| (initial > 0.0).then(|| (end - initial) / initial);
+    let deep_fronts = probe.front_depth.map(|depth| {
+        let deep = |h: &f64| *h - probe.bed >= depth;
+        let edge = |bins: usize| probe.left + bins as f64 * probe.bin;
+        let left = probe
+            .surface
+            .iter()
+            .position(deep)
+            .map_or(0.0, |b| probe.origin - edge(b));
+        let right = probe
+            .surface
+            .iter()
+            .rposition(deep)
+            .map_or(0.0, |b| edge(b + 1) - probe.origin);
+        (left.max(0.0), right.max(0.0))
+    });
     Some(RunoutSummary {
         initial_fronts: (first.left, first.right),
         final_fronts: (last.left, last.right),
         runout: (relative(first.left, last.left), relative(first.right, last.right)),
+        deep_fronts,
+        deep_runout: deep_fronts.map_or((None, None), |(left, right)| {
+            (relative(first.left, left), relative(first.right, right))
+        }),
         initial_height: first.height,
         final_height: last.height,
         peak_kinetic: peak.kinetic,
@@ -388,7 +421,7 @@ fn write_runout(scene: &Scene, probe: &Runout, dl: f64, dir: &Path) -> Result<Ve
         scene.name,
         probe.origin,
         probe.bed,
-        summary.describe(probe.stop_fraction)
+        summary.describe(probe.stop_fraction, probe.front_depth)
     );
     out.push_str(
         "t_s,left_front_m,right_front_m,max_height_m,kinetic_J_per_m,potential_J_per_m,dissipated_J_per_m\n",

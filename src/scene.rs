@@ -188,6 +188,13 @@ pub enum Probe {
         /// (0, 1). Default: 0.01.
         #[serde(default = "defaults::stop_fraction")]
         stop_fraction: f64,
+        /// Depth (m) of the final deposit at its measured fronts: the summary also gives the
+        /// fronts where the deposit is at least this deep (the outer edges of the outermost
+        /// surface bins, 2 DL wide, that deep), a runout that converges with the particle
+        /// spacing where the extreme particle's does not (README, column collapse). Two grain
+        /// diameters is a natural choice. Default: none.
+        #[serde(default)]
+        front_depth: Option<f64>,
     },
     /// Images of the particles coloured by a field at given times, drawn after the run from
     /// the recording, which gets a frame at each of the times (the adaptive step lands on
@@ -1361,6 +1368,7 @@ impl Scene {
                     origin,
                     bed,
                     stop_fraction,
+                    front_depth,
                     ..
                 } => {
                     check_every(*every)?;
@@ -1376,6 +1384,11 @@ impl Scene {
                             &field("stop_fraction"),
                             format!("must lie in (0, 1), got {stop_fraction}"),
                         );
+                    }
+                    if let Some(depth) = front_depth
+                        && !finite_positive(*depth)
+                    {
+                        return fail(&field("front_depth"), format!("must be > 0 m, got {depth}"));
                     }
                 }
                 Probe::Fields {

@@ -532,9 +532,10 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
                 origin,
                 bed,
                 stop_fraction,
+                front_depth,
             } => runouts.push(Runout::new(
                 name,
-                (*every, *origin, *bed, *stop_fraction),
+                (*every, *origin, *bed, *stop_fraction, *front_depth),
                 scene.end_time,
                 params,
             )),

@@ -8,13 +8,14 @@
 use talus::plot::{LinePanel, Series, line_panels};
 use talus::probes::{RunoutSummary, runout_summary};
 use talus::scene::Slip;
-use talus::systems::output::surface_profile::SURFACE_BIN;
 use talus::{Scene, Simulation};
 
 const LENGTH: f64 = 0.04;
 const SPACING: f64 = 0.0025;
 const DENSITY: f64 = 2500.0;
 const GRAVITY: f64 = 9.81;
+/// Two grain diameters (m): the depth of the deposit at the fronts the probe also measures.
+const THICK: f64 = 0.004;
 
 // Measured on this code at a = 1 (`mechanical_energy_of_a_coarse_collapse` prints them).
 const PEAK_KINETIC: f64 = 0.06439;
@@ -66,7 +67,7 @@ fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
         walls: Extrapolated,
     ),
     end_time: {end_time},
-    probes: [Runout(name: "runout", every: 0.01)],
+    probes: [Runout(name: "runout", every: 0.01, front_depth: Some({THICK}))],
 )"#
     );
     Scene::parse("column.ron".as_ref(), &text).unwrap()
@@ -175,6 +176,13 @@ fn deposits_follow_the_aspect_ratio_regimes() {
     );
     for (a, s) in [(0.5, low), (2.0, high)] {
         assert!(s.stop_time.is_some(), "a = {a}: still flowing at 1 s");
+        // The front where the deposit is 2 d deep: past L_0, and at most a surface bin
+        // (2 DL) beyond the extreme particle's.
+        let (deep, extreme) = (s.deep_fronts.unwrap().1, s.final_fronts.1);
+        assert!(
+            LENGTH < deep && deep <= extreme + 2.0 * SPACING,
+            "a = {a}: front {deep:.4} m where 2 d deep, {extreme:.4} m at the extreme particle"
+        );
     }
 }
 
@@ -253,13 +261,12 @@ fn runout_against_aspect_ratio() {
 /// The runout against the particle spacing, free-slip back wall, at 5 tau_c (every column at
 /// rest by then). The front of the probe, the extreme particle + DL / 2, is not converged:
 /// at finer spacings a tail one particle thick runs further. Where the deposit is at least
-/// two grains (2 d = 4 mm) deep, its front must converge: at a = 0.5 and 1 the change from
+/// two grains (`THICK`) deep (the probe's `front_depth`), its front must converge: at a = 0.5 and 1 the change from
 /// DL = 1.25 to 0.625 mm must be smaller than from 2.5 to 1.25 mm. a = 2 is printed beside
 /// them at two spacings (the third would take 15 minutes on its own).
 #[test]
 #[ignore = "measurement: the README's resolution table (about 20 minutes on 1 core)"]
 fn runout_against_resolution() {
-    const THICK: f64 = 0.004;
     println!(
         "| a | DL (mm) | L_0 / DL | extreme particle: (L - L_0) / L_0 | where h >= 2 d | Lube 2005 | H / L_0 | stops at (s) |"
     );
@@ -272,18 +279,8 @@ fn runout_against_resolution() {
         let mut thick_runouts = Vec::new();
         for &dl in spacings {
             let scene = column_at(a, 5.0 * (a * LENGTH / GRAVITY).sqrt(), Slip::FreeSlip, dl);
-            let mut sim = Simulation::new(&scene).unwrap();
-            sim.run_until(scene.end_time).unwrap();
-            let probe = &sim.runouts()[0];
-            let s = runout_summary(probe).unwrap();
-            // The front: the far edge of the deposit's last bin at least THICK deep.
-            let bin = SURFACE_BIN * dl;
-            let last = probe
-                .surface
-                .iter()
-                .rposition(|&h| h - probe.bed >= THICK)
-                .unwrap();
-            let thick = (probe.left + (last + 1) as f64 * bin - LENGTH) / LENGTH;
+            let (s, _) = run(&scene);
+            let thick = s.deep_runout.1.unwrap();
             println!(
                 "| {a} | {:.3} | {:.0} | {:.3} | {thick:.3} | {:.2} | {:.3} | {} |",
                 1e3 * dl,

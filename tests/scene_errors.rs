@@ -342,6 +342,13 @@ const CASES: &[Case] = &[
         fragments: &["must lie in (0, 1), got 1.5"],
     },
     Case {
+        file: "runout_front_depth_zero.ron",
+        code: 2,
+        at: Some((13, 36)),
+        field: Some("probes[0].front_depth"),
+        fragments: &["must be > 0 m, got 0"],
+    },
+    Case {
         file: "runout_origin_outside.ron",
         code: 2,
         at: Some((13, 36)),

@@ -9,13 +9,14 @@
 //!
 //! and the free surface of the latest row (as `surface_profile`), which after the run is the
 //! final deposit. The runout (L_inf - L_0) / L_0 (Lube et al. 2005), the final height and the
-//! time the flow stops are computed from the rows after the run (`src/probes.rs`).
+//! time the flow stops are computed from the rows after the run (`src/probes.rs`), and, with
+//! `front_depth`, the fronts where the final deposit is at least that deep.
 //!
 //! Reads: SimClock, SolverParameters, Kinds, Positions, Velocities, FreeSurface.
 //! Writes: Runouts.
 
 use super::material;
-use super::surface_profile::{surface_bins, surface_heights};
+use super::surface_profile::{SURFACE_BIN, surface_bins, surface_heights};
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{FreeSurface, Kinds, Positions, Velocities};
 use bevy_ecs::prelude::*;
@@ -45,17 +46,20 @@ pub struct Runout {
     pub origin: f64,
     pub bed: f64,
     pub stop_fraction: f64,
+    /// Depth of the deposit at the fronts of `RunoutSummary::deep_fronts` (m), if asked.
+    pub front_depth: Option<f64>,
     pub rows: Vec<RunoutRow>,
-    /// Free-surface heights (m) of the latest row, bins DL wide from `left`.
+    /// Free-surface heights (m) of the latest row, in bins `bin` m wide from `left`.
     pub surface: Vec<f64>,
     pub left: f64,
+    pub bin: f64,
     next: f64,
 }
 
 impl Runout {
     pub fn new(
         name: &str,
-        (every, origin, bed, stop_fraction): (f64, f64, f64, f64),
+        (every, origin, bed, stop_fraction, front_depth): (f64, f64, f64, f64, Option<f64>),
         end_time: f64,
         params: &SolverParameters,
     ) -> Self {
@@ -65,10 +69,12 @@ impl Runout {
             origin,
             bed,
             stop_fraction,
+            front_depth,
             // The samples, the initial state and the last step's.
             rows: Vec::with_capacity((end_time / every).ceil() as usize + 3),
             surface: vec![f64::NAN; surface_bins(params)],
             left: params.domain_min.x,
+            bin: SURFACE_BIN * params.lattice.dl,
             next: 0.0,
         }
     }
