@@ -297,9 +297,10 @@ pub struct RunoutSummary {
     pub final_fronts: (f64, f64),
     /// (L_inf - L_0) / L_0 on each side; `None` on a side with no material at t = 0.
     pub runout: (Option<f64>, Option<f64>),
-    /// With `front_depth`: the final fronts where the deposit is at least that deep, from the
-    /// origin (left, right, m; 0 on a side the deposit does not reach that deep), and their
-    /// (L - L_0) / L_0 against the same L_0.
+    /// The probe's `front_depth` (m) and, with it, the final fronts where the deposit is at
+    /// least that deep, from the origin (left, right, m; 0 on a side the deposit does not
+    /// reach that deep), and their (L - L_0) / L_0 against the same L_0.
+    pub front_depth: Option<f64>,
     pub deep_fronts: Option<(f64, f64)>,
     pub deep_runout: (Option<f64>, Option<f64>),
     /// Heights above the bed at t = 0 and at the end (m).
@@ -319,7 +320,7 @@ pub struct RunoutSummary {
 
 impl RunoutSummary {
     /// The key numbers in one line of text.
-    pub fn describe(&self, stop_fraction: f64, depth: Option<f64>) -> String {
+    pub fn describe(&self, stop_fraction: f64) -> String {
         let runout = |r: Option<f64>| r.map_or("n/a".into(), |r| format!("{r:.3}"));
         let stop = match self.stop_time {
             Some(t) => format!("stops (E_k below {stop_fraction} of its peak) at t = {t:.3} s"),
@@ -328,14 +329,13 @@ impl RunoutSummary {
                 self.end_time
             ),
         };
-        let deep = match self.deep_fronts {
-            Some((left, right)) => format!(
-                "; where the deposit is at least {:.4} m deep: L = {left:.4}, {right:.4} m, runout {}, {}",
-                depth.unwrap_or(f64::NAN),
+        let deep = match (self.front_depth, self.deep_fronts) {
+            (Some(depth), Some((left, right))) => format!(
+                "; where the deposit is at least {depth:.4} m deep: L = {left:.4}, {right:.4} m, runout {}, {}",
                 runout(self.deep_runout.0),
                 runout(self.deep_runout.1)
             ),
-            None => String::new(),
+            _ => String::new(),
         };
         format!(
             "L_0 = {:.4}, {:.4} m and L_inf = {:.4}, {:.4} m (left, right): runout (L_inf - L_0) / L_0 = {}, {}{deep}; H_0 = {:.4} m, H_inf = {:.4} m ({:.3} H_0); kinetic energy peak {:.3e} J/m at t = {:.3} s; dissipated {:.3e} J/m; {stop}",
@@ -393,6 +393,7 @@ pub fn runout_summary(probe: &Runout) -> Option<RunoutSummary> {
         initial_fronts: (first.left, first.right),
         final_fronts: (last.left, last.right),
         runout: (relative(first.left, last.left), relative(first.right, last.right)),
+        front_depth: probe.front_depth,
         deep_fronts,
         deep_runout: deep_fronts.map_or((None, None), |(left, right)| {
             (relative(first.left, left), relative(first.right, right))
@@ -421,7 +422,7 @@ fn write_runout(scene: &Scene, probe: &Runout, dl: f64, dir: &Path) -> Result<Ve
         scene.name,
         probe.origin,
         probe.bed,
-        summary.describe(probe.stop_fraction, probe.front_depth)
+        summary.describe(probe.stop_fraction)
     );
     out.push_str(
         "t_s,left_front_m,right_front_m,max_height_m,kinetic_J_per_m,potential_J_per_m,dissipated_J_per_m\n",

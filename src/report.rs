@@ -35,7 +35,7 @@ pub fn write(
                     out,
                     "- `{}`: {}",
                     probe.name,
-                    summary.describe(probe.stop_fraction, probe.front_depth)
+                    summary.describe(probe.stop_fraction)
                 );
             }
         }
