@@ -104,7 +104,7 @@ pub fn write_all(scene: &Scene, sim: &Simulation, dir: &Path) -> Vec<ProbeFiles>
         add(&probe.name, write_bottom_pressure(scene, probe, dir));
     }
     for probe in sim.runouts() {
-        add(&probe.name, write_runout(scene, probe, dl, dir));
+        add(&probe.name, write_runout(scene, probe, dir));
     }
     files
 }
@@ -408,7 +408,7 @@ pub fn runout_summary(probe: &Runout) -> Option<RunoutSummary> {
     })
 }
 
-fn write_runout(scene: &Scene, probe: &Runout, dl: f64, dir: &Path) -> Result<Vec<PathBuf>, String> {
+fn write_runout(scene: &Scene, probe: &Runout, dir: &Path) -> Result<Vec<PathBuf>, String> {
     let Some(summary) = runout_summary(probe) else {
         return Err("no sample taken".into());
     };
@@ -468,7 +468,7 @@ fn write_runout(scene: &Scene, probe: &Runout, dl: f64, dir: &Path) -> Result<Ve
     let title = format!("{}: runout, height and energy", scene.name);
     let mut written = write_pair(dir, &probe.name, &out, &title, &panels)?;
 
-    let x = |b: usize| probe.left + (b as f64 + 0.5) * SURFACE_BIN * dl;
+    let x = |b: usize| probe.left + (b as f64 + 0.5) * probe.bin;
     let points: Vec<(f64, f64)> = probe
         .surface
         .iter()
@@ -478,9 +478,7 @@ fn write_runout(scene: &Scene, probe: &Runout, dl: f64, dir: &Path) -> Result<Ve
         .collect();
     let mut deposit = format!(
         "# final deposit of {} at t = {:.4} s: h = highest free-surface material particle + DL / 2 in bins 2 DL = {} m wide\nx_m,h_m\n",
-        scene.name,
-        summary.end_time,
-        SURFACE_BIN * dl
+        scene.name, summary.end_time, probe.bin
     );
     for (at, h) in &points {
         let _ = writeln!(deposit, "{at:.6},{h:.6}");
