@@ -107,9 +107,16 @@ column!(
     DVec2
 );
 column!(
-    /// Scratch acceleration (m/s^2) of the stage being applied: gravity and stress
-    /// divergence in the predictor, the pressure term in the corrector.
+    /// Scratch acceleration (m/s^2) of the stage being applied: gravity, stress divergence
+    /// and the last pressure acceleration in the predictor, the pressure acceleration's
+    /// change in the corrector (all of it with `PressureSplitting::NonIncremental`).
     Accelerations,
+    DVec2
+);
+column!(
+    /// The pressure acceleration -grad p / rho (m/s^2) of the last corrector, which the next
+    /// predictor applies (`PressureSplitting::Incremental`; exists only with it).
+    PressureAccelerations,
     DVec2
 );
 column!(

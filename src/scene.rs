@@ -553,6 +553,10 @@ pub struct Solver {
     /// Pressure-gradient form. Default: `Hamiltonian`.
     #[serde(default)]
     pub pressure_gradient: PressureGradient,
+    /// Whether the predictor applies the previous step's pressure acceleration. Default:
+    /// `Incremental`.
+    #[serde(default)]
+    pub pressure_splitting: PressureSplitting,
     /// How the number density that feeds the equation of state is obtained. Default:
     /// `Summation`.
     #[serde(default)]
@@ -689,6 +693,23 @@ pub enum PressureGradient {
     Plain,
     /// (p_i + p_j): antisymmetric pair forces, so momentum is conserved.
     Symmetric,
+}
+
+/// How the time splitting shares the pressure term between predictor and corrector
+/// (`systems/motion/corrector.rs`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PressureSplitting {
+    /// The predictor applies the previous step's pressure acceleration with gravity and the
+    /// stress term, the corrector only its change (incremental pressure correction: Goda
+    /// 1979; van Kan 1986). The stress term then sees a u* that the pressure already holds
+    /// up, so it carries no weight.
+    #[default]
+    Incremental,
+    /// The thesis's eq. 3-6: the predictor without pressure, the corrector with all of it.
+    /// An implicit stress term then resists gravity's increment g dt against the walls and
+    /// carries part of the weight: a layer at 19 deg had 6-8 % less pressure than its weight
+    /// and crept at 100 times its viscosity cap's rate (README, Status).
+    NonIncremental,
 }
 
 /// How the number density that feeds the equation of state is obtained. The free surface

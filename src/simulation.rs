@@ -5,11 +5,13 @@ use crate::grid::NeighbourGrid;
 use crate::parameters::{Halt, SimClock, SolverParameters, Warnings};
 use crate::particles::{
     Accelerations, Column, ColumnRegistry, ContinuityDensities, ContinuityPositions, FreeSlipWalls,
-    FreeSurface, FrictionFactors, GateMembers, Kind, Kinds, NumberDensities, Positions, Pressures,
-    Velocities, Viscosities, WallOffsets, WallParents,
+    FreeSurface, FrictionFactors, GateMembers, Kind, Kinds, NumberDensities, Positions,
+    PressureAccelerations, Pressures, Velocities, Viscosities, WallOffsets, WallParents,
 };
 use crate::recording::{PointFields, Recorder};
-use crate::scene::{DepthProfileSpec, NumberDensity, Probe, Scene, TimeStep, ViscousTerm, WallModel};
+use crate::scene::{
+    DepthProfileSpec, NumberDensity, PressureSplitting, Probe, Scene, TimeStep, ViscousTerm, WallModel,
+};
 use crate::schedule::{Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
 use crate::systems::output::bottom_pressure::{self, BottomPressure, BottomPressures};
@@ -75,6 +77,9 @@ impl Simulation {
         ColumnRegistry::insert(&mut world, Positions(particles.positions));
         ColumnRegistry::insert(&mut world, Velocities(vec![DVec2::ZERO; n]));
         ColumnRegistry::insert(&mut world, Accelerations(vec![DVec2::ZERO; n]));
+        if scene.solver.pressure_splitting == PressureSplitting::Incremental {
+            ColumnRegistry::insert(&mut world, PressureAccelerations(vec![DVec2::ZERO; n]));
+        }
         let has_ghosts = particles.kinds.contains(&Kind::Ghost);
         ColumnRegistry::insert(&mut world, Kinds(particles.kinds));
         ColumnRegistry::insert(&mut world, NumberDensities(vec![params.lattice.n0; n]));

@@ -58,7 +58,7 @@ fn speeds(sim: &Simulation) -> (f64, f64) {
 }
 
 #[test]
-#[ignore = "target not met: tau 6.4 % off eq. 21 in the upper rows (velocity 2.5 % L2, p 4.4 %, mu within 0.009 met) at the shipped H/DL = 15 (README, Status)"]
+#[ignore = "target not met: tau 6.4 % off eq. 21 in the upper rows (velocity 2.6 % L2, p 4.4 %, mu within 0.009 met) at the shipped H/DL = 15 (README, Status)"]
 fn layer_at_24_5_degrees_reaches_bagnolds_profile() {
     let scene = chute(24.5, 15.0, 2.5, 3.0);
     let mut sim = Simulation::new(&scene).unwrap();
@@ -107,28 +107,23 @@ fn layer_at_19_degrees_stays_at_rest() {
     assert!(worst < 1.5 * creep, "the layer moves at {worst:.2e} m/s");
 }
 
-/// 10 s at the coarsest sensible resolution, H/DL = 5: no slow explosion. The layer creeps
-/// (no true rest: README, Status), and its speed must not grow: from 2 s to 10 s it stays
-/// below what it was at 1 s.
+/// 10 s at the coarsest sensible resolution, H/DL = 5, with a stiff cap: the layer stays at
+/// rest, without creep or a slow explosion. Below mu_s the regularised law is a fluid of
+/// viscosity eta_t, so its rest is a creep at the cap's rate; at eta_t = 1e5 Pa s (the
+/// implicit stress term keeps the thesis's step) that is 2.0e-5 m/s, 5e-5 of the 24.5 deg
+/// layer's surface speed. From 1 s to 10 s no particle may move faster than 1.5 times it.
+/// With the thesis's non-incremental splitting the layer crept at 100 times the cap's rate
+/// (README, Status; `PressureSplitting`).
 #[test]
-fn layer_at_19_degrees_creeps_without_growing_for_ten_seconds_at_five_spacings_deep() {
-    let scene = chute(19.0, 5.0, 1.0, 10.0);
-    let mut sim = Simulation::new(&scene).unwrap();
-    sim.run_until(1.0).unwrap();
-    let (_, at_one_second) = speeds(&sim);
-    let mut later: f64 = 0.0;
-    for k in 8..=40 {
-        sim.run_until(0.25 * k as f64).unwrap();
-        later = later.max(speeds(&sim).1);
-    }
-    println!(
-        "max speed {at_one_second:.2e} m/s at 1 s, at most {later:.2e} m/s from 2 s to 10 s; the eta_t creep {:.2e} m/s",
-        cap_creep(&scene)
+fn layer_at_19_degrees_stays_at_rest_for_ten_seconds_at_five_spacings_deep() {
+    let scene = regularised(
+        chute(19.0, 5.0, 1.0, 10.0),
+        MuIRegularisation::Reference,
+        Some(1e5),
     );
-    assert!(
-        later < at_one_second,
-        "the creep grows: {later:.2e} m/s after 2 s against {at_one_second:.2e} m/s at 1 s"
-    );
+    let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
+    println!("worst speed from 1 s to 10 s {worst:.2e} m/s; the eta_t creep {creep:.2e} m/s");
+    assert!(worst < 1.5 * creep, "the layer moves at {worst:.2e} m/s");
 }
 
 /// The creep of a Newtonian film of the scene's viscosity cap on its slope (m/s).
@@ -204,7 +199,7 @@ fn regularised_layers_at_19_degrees_creep_as_the_cap_allows() {
 /// Gray's layer creeps at its own rate instead: Bagnold's profile (eq. 22) at I = 3.3e-4,
 /// 1.3e-3 m/s at the surface. The reference (eq. 20) keeps the cap's creep.
 #[test]
-#[ignore = "target not met: at eta_max = 5000 Pa s over 1-2 s the reference moved at 2.12e-3 m/s (5 times the cap's creep) and Barker & Gray's layer at 5.27e-3 m/s (4 times its Bagnold creep): not steady yet (README, Status)"]
+#[ignore = "target not met: at eta_max = 5000 Pa s over 1-2 s Barker & Gray's layer moved at 2.19e-3 m/s, 1.7 times its Bagnold creep (the reference 4.37e-4 m/s, 1.08 times its cap's creep: met) (README, Status)"]
 fn barker_gray_layer_at_19_degrees_creeps_without_a_yield() {
     let cap = 5000.0;
     let reference = regularised(

@@ -17,11 +17,13 @@ const GRAVITY: f64 = 9.81;
 /// Two grain diameters (m): the depth of the deposit at the fronts the probe also measures.
 const THICK: f64 = 0.004;
 
-// Measured on this code at a = 1 (`mechanical_energy_of_a_coarse_collapse` prints them).
-const PEAK_KINETIC: f64 = 0.06439;
+// Measured on this code at a = 1 (`mechanical_energy_of_a_coarse_collapse` prints them),
+// with the incremental pressure splitting (since 2026-12-17; the non-incremental one gave
+// 0.06439, 0.32841 and 0.32834).
+const PEAK_KINETIC: f64 = 0.06341;
 const PEAK_TIME: f64 = 0.06;
-const RELEASED: f64 = 0.32841;
-const DISSIPATED: f64 = 0.32834;
+const RELEASED: f64 = 0.32740;
+const DISSIPATED: f64 = 0.32735;
 
 /// The column of aspect ratio `a` on a 0.5 m plate whose far end is an outlet (a grain
 /// reaching it leaves instead of stopping the run), run to `end_time`.
@@ -92,9 +94,10 @@ fn run(scene: &Scene) -> (RunoutSummary, Vec<(f64, f64, f64)>) {
 /// dissipated). E_p(0) is the lattice's exactly (the cell centres'
 /// mean height is H / 2). The regression values are this code's (bit-identical on any thread
 /// count). The 1 % bands catch a change of the physics: mu_s 5 % higher (0.40095) lowers the
-/// peak kinetic energy by 3.2 % and the energy dissipated by 0.3 s by 2.9 % (measured with
-/// the walls of `WallModel::Extrapolated`; with the continuity walls a plate 0.26 m long
-/// instead of 0.5 m, another particle order, moved the kinetic energy by 0.003 %).
+/// peak kinetic energy and the energy dissipated by 0.3 s by 2.7 % each, and the thesis's
+/// non-incremental pressure splitting raises them by 1.5 % and 0.3 % (measured with the
+/// walls of `WallModel::Extrapolated`; with the continuity walls a plate 0.26 m long instead
+/// of 0.5 m, another particle order, moved the kinetic energy by 0.003 %).
 #[test]
 fn mechanical_energy_of_a_coarse_collapse() {
     let scene = column(1.0, 0.3);

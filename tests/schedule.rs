@@ -1,6 +1,8 @@
 //! A scene gets only the systems and columns its effects need.
 
-use talus::particles::{FreeSlipWalls, GateMembers, Kind, Kinds, Viscosities, WallParents};
+use talus::particles::{
+    FreeSlipWalls, GateMembers, Kind, Kinds, PressureAccelerations, Viscosities, WallParents,
+};
 use talus::{Scene, Simulation};
 
 /// A block of material in a domain, with `extra` fields appended to the scene.
@@ -124,4 +126,16 @@ fn only_a_scene_with_a_free_slip_wall_holds_the_free_slip_column() {
             .all(|(&free, &kind)| free == (kind != Kind::Material)),
         "every wall and ghost particle of the tank slides, no material particle does"
     );
+}
+
+#[test]
+fn only_the_incremental_pressure_splitting_holds_the_last_pressure_acceleration() {
+    let incremental = Simulation::new(&scene("Newtonian(viscosity: 1.0e-3)", "")).unwrap();
+    assert!(incremental.column::<PressureAccelerations>().is_some());
+    let non_incremental = Simulation::new(&scene(
+        "Newtonian(viscosity: 1.0e-3)",
+        "solver: Solver(pressure_splitting: NonIncremental),",
+    ))
+    .unwrap();
+    assert!(non_incremental.column::<PressureAccelerations>().is_none());
 }

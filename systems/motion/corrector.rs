@@ -1,5 +1,17 @@
-//! Corrector (eq. 5-6): u^{k+1} = u* - (grad p / rho) dt ;  r^{k+1} = r^k + u^{k+1} dt,
-//! applied as r^{k+1} = r* - (grad p / rho) dt^2, which is the same thing.
+//! Corrector (eq. 5-6): u^{k+1} = u* + (a_p^k - a_p^{k-1}) dt ;  r^{k+1} = r^k + u^{k+1} dt,
+//! applied as r^{k+1} = r* + (a_p^k - a_p^{k-1}) dt^2, which is the same thing, with the
+//! pressure acceleration a_p^k = -grad p / rho below. With the incremental splitting (the
+//! default) the predictor has already applied a_p^{k-1}, the last step's, and the corrector
+//! adds its change (Goda 1979; van Kan 1986, SIAM J. Sci. Stat. Comput. 7); with
+//! `NonIncremental` a_p^{k-1} = 0 (eq. 5 as printed). Over a step both apply g + a_p^k and
+//! the stress term; they differ in the u* at which an implicit stress term is taken. Without
+//! a_p^{k-1} in u*, gravity's increment g dt is not yet held up by the pressure when the
+//! implicit stress term, stiff at eta ~ 1e3 Pa s, resists its shear against the resting
+//! walls, so the stress term carries part of the weight near a wall. Measured on the
+//! periodic layer at 19 deg, H/DL = 10, viscosity cap 1e5 Pa s (README, Status): the
+//! pressure 5.6-7.7 % below the weight over the lower eight rows, every row yielding at mu_s
+//! and creeping at 2.0e-3 m/s; incremental: within 0.5-1.5 % of the weight, mu = tan theta
+//! and 2.2e-5 m/s, the cap's own creep.
 //!
 //! Pressure gradient (eq. 8) at r*:
 //!   <grad p>_i = (D_m / n0) sum_j (p_j - p^_i) r_ij / |r_ij|^2 w_ij,
@@ -11,14 +23,15 @@
 //!
 //! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Pressures, NumberDensities or
 //! ContinuityDensities.
-//! Writes: Accelerations (the pressure acceleration), Velocities, Positions,
-//! CorrectorScratch (p / n^2).
+//! Writes: Accelerations (the velocity change's rate), PressureAccelerations (a_p^k, with
+//! the incremental splitting), Velocities, Positions, CorrectorScratch (p / n^2).
 
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::NeighbourGrid;
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{
-    Accelerations, ContinuityDensities, Kinds, NumberDensities, Positions, Pressures, Velocities,
+    Accelerations, ContinuityDensities, Kinds, NumberDensities, Positions, PressureAccelerations, Pressures,
+    Velocities,
 };
 use crate::scene::PressureGradient;
 use crate::systems::CHUNK;
@@ -40,6 +53,7 @@ pub fn correct(
     densities: Res<NumberDensities>,
     continuity: Option<Res<ContinuityDensities>>,
     mut accelerations: ResMut<Accelerations>,
+    pressure: Option<ResMut<PressureAccelerations>>,
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
     mut scratch: ResMut<CorrectorScratch>,
@@ -91,6 +105,14 @@ pub fn correct(
             });
             coefficient * sum
         });
+    }
+    if let Some(mut previous) = pressure {
+        // Applies a_p^k - a_p^{k-1} and keeps a_p^k for the next predictor.
+        accelerations
+            .par_iter_mut()
+            .zip(previous.par_iter_mut())
+            .with_min_len(CHUNK)
+            .for_each(|(a, previous)| *previous = std::mem::replace(a, *a - *previous));
     }
     apply_velocity_change(
         &mut positions,

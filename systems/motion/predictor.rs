@@ -1,4 +1,7 @@
-//! Predictor (eq. 3-4): u* = u^k + (div tau / rho + g) dt ;  r* = r^k + u* dt.
+//! Predictor (eq. 3-4): u* = u^k + (div tau / rho + g + a_p^{k-1}) dt ;  r* = r^k + u* dt,
+//! with a_p^{k-1} the previous step's pressure acceleration where the scene's pressure
+//! splitting is `Incremental` (the default; zero for `NonIncremental`, which is eq. 3 as
+//! printed; `corrector.rs` says why).
 //!
 //! The stress divergence of a generalised Newtonian material is the MPS Laplacian (eq. 9)
 //! weighted by pair viscosities (`viscous_solve.rs` states them), which is div(eta grad u)
@@ -8,9 +11,10 @@
 //! `predict` takes the stress term at u^k (forward Euler); `predict_implicit` at u*
 //! (backward Euler, solved in `viscous_solve.rs`), from the same operator.
 //!
-//! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Viscosities, WallOffsets and
-//! FreeSlipWalls (when a rheology is scheduled; the last if the scene has a free-slip
-//! wall); `predict_implicit` also ViscousSolver. Writes: Accelerations (the predictor's
+//! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, PressureAccelerations (with the
+//! incremental splitting), Viscosities, WallOffsets and FreeSlipWalls (when a rheology is
+//! scheduled; the last if the scene has a free-slip wall); `predict_implicit` also
+//! ViscousSolver. Writes: Accelerations (the predictor's
 //! acceleration (u* - u^k) / dt), Velocities (u*), Positions (r*); `predict_implicit` also
 //! ViscousScratch, ViscousSolveStats and Warnings (once, if CG does not converge).
 
@@ -19,7 +23,8 @@ use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::NeighbourGrid;
 use crate::parameters::{SimClock, SolverParameters, Warnings};
 use crate::particles::{
-    Accelerations, FreeSlipWalls, Kind, Kinds, Positions, Velocities, Viscosities, WallOffsets,
+    Accelerations, FreeSlipWalls, Kind, Kinds, Positions, PressureAccelerations, Velocities, Viscosities,
+    WallOffsets,
 };
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -32,6 +37,7 @@ pub fn predict(
     viscosities: Option<Res<Viscosities>>,
     wall_offsets: Option<Res<WallOffsets>>,
     free_slip: Option<Res<FreeSlipWalls>>,
+    pressure: Option<Res<PressureAccelerations>>,
     mut accelerations: ResMut<Accelerations>,
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
@@ -46,7 +52,7 @@ pub fn predict(
     let stress = operator
         .as_ref()
         .map(|operator| |i| operator.sums(&velocities, i).0);
-    explicit_accelerations(&params, &kinds, stress, &mut accelerations);
+    explicit_accelerations(&params, &kinds, pressure.as_deref(), stress, &mut accelerations);
     apply_velocity_change(
         &mut positions,
         &mut velocities,
@@ -69,6 +75,7 @@ pub fn predict_implicit(
     mut scratch: ResMut<ViscousScratch>,
     mut stats: ResMut<ViscousSolveStats>,
     mut warnings: ResMut<Warnings>,
+    pressure: Option<Res<PressureAccelerations>>,
     mut accelerations: ResMut<Accelerations>,
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
@@ -84,7 +91,13 @@ pub fn predict_implicit(
     .for_scene(&params, free_slip.as_deref());
     viscous_solve::store_rows(&operator, &kinds, &mut scratch);
     let stress = |i| scratch.stored_sum(i, &velocities);
-    explicit_accelerations(&params, &kinds, Some(stress), &mut accelerations);
+    explicit_accelerations(
+        &params,
+        &kinds,
+        pressure.as_deref(),
+        Some(stress),
+        &mut accelerations,
+    );
     let c = params.lattice.laplacian_coefficient() * clock.dt / params.density;
     let (iterations, residual) = viscous_solve::solve(c, &kinds, &mut accelerations, &mut scratch, &solver);
     stats.iterations = iterations;
@@ -110,18 +123,23 @@ pub fn predict_implicit(
     );
 }
 
-/// a_i = g + (div tau)_i(u^k) / rho for material particles (g alone without a stress
-/// term), zero elsewhere; `stress(i)` is sum_j W_ij (u^k_j - u^k_i).
+/// a_i = g + a_p,i + (div tau)_i(u^k) / rho for material particles (without a stress term
+/// or the previous pressure acceleration a_p where the scene has none), zero elsewhere;
+/// `stress(i)` is sum_j W_ij (u^k_j - u^k_i).
 fn explicit_accelerations(
     params: &SolverParameters,
     kinds: &[Kind],
+    pressure: Option<&PressureAccelerations>,
     stress: Option<impl Fn(usize) -> DVec2 + Sync>,
     accelerations: &mut [DVec2],
 ) {
     let g = params.gravity;
     let laplacian = params.lattice.laplacian_coefficient() / params.density;
-    gather_accelerations(accelerations, kinds, |i| match &stress {
-        Some(stress) => g + laplacian * stress(i),
-        None => g,
+    gather_accelerations(accelerations, kinds, |i| {
+        let body = pressure.map_or(g, |pressure| g + pressure[i]);
+        match &stress {
+            Some(stress) => body + laplacian * stress(i),
+            None => body,
+        }
     });
 }
