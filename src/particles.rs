@@ -193,10 +193,18 @@ column!(
     DVec2
 );
 column!(
-    /// True for a wall or ghost particle of a free-slip wall (`Slip::FreeSlip`). Exists only
-    /// in a scene with such a wall and a rheology.
-    FreeSlipWalls,
-    bool
+    /// The friction coefficient mu_w of a wall or ghost particle's wall (`Slip::friction`:
+    /// infinite for no slip, 0 for free slip, finite for Coulomb friction); infinite for
+    /// material. Exists only in a scene with a rheology and a wall that is not no-slip.
+    WallFrictions,
+    f64
+);
+column!(
+    /// A material particle's grip on the walls of Coulomb friction, in [0, 1]: the share of
+    /// the no-slip traction they exert (`systems/boundaries/wall_friction.rs`). Exists only in
+    /// a scene with a rheology and a wall of finite, positive friction.
+    WallGrips,
+    f64
 );
 column!(
     /// Gate a boundary particle belongs to (index into the scene's gates), or `NO_GATE`.

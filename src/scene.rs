@@ -462,7 +462,7 @@ pub enum Wall {
 }
 
 /// How a wall holds the material along it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub enum Slip {
     /// The material sticks: the stress terms see the wall's velocity extrapolated through the
     /// wall line (a rough bed, a rough plate).
@@ -473,6 +473,22 @@ pub enum Slip {
     /// rate and the stress divergence see them moving with each material particle, so the
     /// wall exerts no shear stress.
     FreeSlip,
+    /// Coulomb friction with coefficient `friction` (mu_w >= 0): the material sticks while the
+    /// no-slip traction stays within mu_w times the wall's normal force, and slides with
+    /// mu_w times it beyond (`systems/boundaries/wall_friction.rs`). 0 is `FreeSlip`; a
+    /// coefficient at or above the material's own friction sticks as `NoSlip`.
+    Coulomb { friction: f64 },
+}
+
+impl Slip {
+    /// The wall's friction coefficient mu_w: infinite for `NoSlip`, 0 for `FreeSlip`.
+    pub fn friction(self) -> f64 {
+        match self {
+            Slip::NoSlip => f64::INFINITY,
+            Slip::FreeSlip => 0.0,
+            Slip::Coulomb { friction } => friction,
+        }
+    }
 }
 
 /// A wall that releases the material.
@@ -595,6 +611,18 @@ pub enum ViscosityMean {
     /// 2 eta_i eta_j / (eta_i + eta_j) (Shakibaeinia & Jin 2011): the soft side governs, as
     /// in layers in series, so a yield-stress fluid's plug ends where it yields.
     Harmonic,
+}
+
+impl ViscosityMean {
+    /// eta_ij of a pair of viscosities.
+    #[inline(always)]
+    pub fn of(self, eta_i: f64, eta_j: f64) -> f64 {
+        match self {
+            ViscosityMean::Arithmetic => 0.5 * (eta_i + eta_j),
+            // Zero where both are (max keeps 0 / 0 out).
+            ViscosityMean::Harmonic => 2.0 * eta_i * eta_j / (eta_i + eta_j).max(f64::MIN_POSITIVE),
+        }
+    }
 }
 
 /// How wall and ghost particles take part in pressure and stress (physics.md, "Free surface
@@ -1491,6 +1519,14 @@ impl Scene {
                 return fail(
                     &field,
                     "a tank's max must lie above and to the right of its min".into(),
+                );
+            }
+            if let Slip::Coulomb { friction } = wall.slip()
+                && !(friction.is_finite() && friction >= 0.0)
+            {
+                return fail(
+                    &format!("{field}.slip.friction"),
+                    format!("a wall's friction coefficient must be finite and at least 0, got {friction}"),
                 );
             }
             let points = wall.polyline().0;

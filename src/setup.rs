@@ -8,7 +8,7 @@
 //! lattice point over later ones, fixed walls over gates.
 
 use crate::particles::{Kind, NO_GATE};
-use crate::scene::{Point, Scene, Side, Slip};
+use crate::scene::{Point, Scene, Side};
 use glam::DVec2;
 use std::collections::BTreeMap;
 
@@ -24,8 +24,9 @@ pub struct InitialParticles {
     /// For boundary particles, the vector to the nearest point of their wall line; zero for
     /// material.
     pub wall_offsets: Vec<DVec2>,
-    /// True for the wall and ghost particles of a free-slip wall (`Slip::FreeSlip`).
-    pub free_slip: Vec<bool>,
+    /// The friction coefficient mu_w of each particle's wall (`Slip::friction`: infinite for
+    /// a no-slip wall, 0 for a free-slip one); infinite for material.
+    pub wall_frictions: Vec<f64>,
 }
 
 /// A scene that cannot be built: which field and why.
@@ -50,12 +51,12 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
     let layers = scene.ghost_layers() as f64;
 
     // Boundary particles, keyed by lattice point (j, i) so iteration is row-major.
-    let mut boundary: BTreeMap<(i64, i64), (Kind, u16, DVec2, bool)> = BTreeMap::new();
+    let mut boundary: BTreeMap<(i64, i64), (Kind, u16, DVec2, f64)> = BTreeMap::new();
     let walls = scene.walls.iter().map(|w| (w, NO_GATE));
     let gates = scene.gates.iter().enumerate().map(|(k, g)| (&g.wall, k as u16));
     for (wall, gate) in walls.chain(gates) {
         let (points, side) = wall.polyline();
-        let free_slip = wall.slip() == Slip::FreeSlip;
+        let friction = wall.slip().friction();
         let vertices: Vec<DVec2> = points.iter().map(|&(x, y)| DVec2::new(x, y)).collect();
         let reach = (layers + 1.0) * dl;
         for point in lattice_points_near(&points, reach, dl) {
@@ -66,9 +67,9 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
             if let Some(nearest) = solid_nearest_point(p, &vertices, side) {
                 let distance = p.distance(nearest);
                 if distance < dl {
-                    boundary.insert((point.1, point.0), (Kind::Wall, gate, nearest - p, free_slip));
+                    boundary.insert((point.1, point.0), (Kind::Wall, gate, nearest - p, friction));
                 } else if distance < reach {
-                    boundary.insert((point.1, point.0), (Kind::Ghost, gate, nearest - p, free_slip));
+                    boundary.insert((point.1, point.0), (Kind::Ghost, gate, nearest - p, friction));
                 }
             }
         }
@@ -103,18 +104,18 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
         particles.kinds.push(Kind::Material);
         particles.gate_members.push(NO_GATE);
         particles.wall_offsets.push(DVec2::ZERO);
-        particles.free_slip.push(false);
+        particles.wall_frictions.push(f64::INFINITY);
     }
 
     // Index of each wall particle by lattice point, for the ghosts' parents.
     let first_boundary = particles.positions.len();
     let mut wall_index: BTreeMap<(i64, i64), (u32, u16)> = BTreeMap::new();
-    for (n, (&(j, i), &(kind, gate, offset, free_slip))) in boundary.iter().enumerate() {
+    for (n, (&(j, i), &(kind, gate, offset, friction))) in boundary.iter().enumerate() {
         particles.positions.push(centre((i, j)));
         particles.kinds.push(kind);
         particles.gate_members.push(gate);
         particles.wall_offsets.push(offset);
-        particles.free_slip.push(free_slip);
+        particles.wall_frictions.push(friction);
         if kind == Kind::Wall {
             wall_index.insert((j, i), ((first_boundary + n) as u32, gate));
         }

@@ -4,9 +4,9 @@
 use crate::grid::NeighbourGrid;
 use crate::parameters::{Halt, SimClock, SolverParameters, Warnings};
 use crate::particles::{
-    Accelerations, Column, ColumnRegistry, ContinuityDensities, ContinuityPositions, FreeSlipWalls,
-    FreeSurface, FrictionFactors, GateMembers, Kind, Kinds, NumberDensities, Positions,
-    PressureAccelerations, Pressures, Velocities, Viscosities, WallOffsets, WallParents,
+    Accelerations, Column, ColumnRegistry, ContinuityDensities, ContinuityPositions, FreeSurface,
+    FrictionFactors, GateMembers, Kind, Kinds, NumberDensities, Positions, PressureAccelerations, Pressures,
+    Velocities, Viscosities, WallFrictions, WallGrips, WallOffsets, WallParents,
 };
 use crate::recording::{PointFields, Recorder};
 use crate::scene::{
@@ -131,8 +131,17 @@ impl Simulation {
         );
         if world.contains_resource::<Viscosities>() {
             ColumnRegistry::insert(&mut world, WallOffsets(particles.wall_offsets));
-            if particles.free_slip.contains(&true) {
-                ColumnRegistry::insert(&mut world, FreeSlipWalls(particles.free_slip));
+            let frictions = &particles.wall_frictions;
+            if frictions.iter().any(|&mu| mu > 0.0 && mu.is_finite()) {
+                ColumnRegistry::insert(&mut world, WallGrips(vec![1.0; n]));
+                step.add(
+                    Stage::Stress,
+                    "Coulomb wall friction",
+                    boundaries::wall_friction::grip_walls,
+                );
+            }
+            if frictions.iter().any(|mu| mu.is_finite()) {
+                ColumnRegistry::insert(&mut world, WallFrictions(particles.wall_frictions));
             }
         }
         step.add(Stage::TimeStep, "time step", time::time_step::choose_time_step);

@@ -4,7 +4,7 @@
 //! keeps accelerating. The accuracy test runs at the shipped H / DL = 15 (about 2 minutes),
 //! the others at H / DL = 10 (about a minute).
 
-use talus::particles::{Kind, Kinds, Velocities};
+use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::profiles::{layer_errors, rows, uniform_layer};
 use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Slip, Wall};
 use talus::systems::stress::barker_gray2017_mu_i::BarkerGrayMuIRheology;
@@ -124,6 +124,85 @@ fn layer_at_19_degrees_stays_at_rest_for_ten_seconds_at_five_spacings_deep() {
     let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
     println!("worst speed from 1 s to 10 s {worst:.2e} m/s; the eta_t creep {creep:.2e} m/s");
     assert!(worst < 1.5 * creep, "the layer moves at {worst:.2e} m/s");
+}
+
+/// The layer at 19 deg on a bed of Coulomb friction mu_w (`slip: Coulomb(friction: ..)`),
+/// with a stiff cap: below mu_s it does not shear, so where mu_w < tan theta it slides as a
+/// plug at a = g (sin theta - mu_w cos theta), and where mu_w > tan theta it sticks, as on
+/// the no-slip bed (at rest from 1 s to 2 s, as the layer on the no-slip bed). The acceleration is measured from 0.2 s to 0.4 s (after the layer has
+/// settled onto the bed); a plug: the top and bottom rows' mean speeds within 2 % of the
+/// layer's.
+#[test]
+fn layer_at_19_degrees_slides_as_a_plug_on_a_coulomb_bed() {
+    let theta = 19f64.to_radians();
+    let on_bed = |friction: f64, end_time: f64| {
+        let mut scene = regularised(
+            chute(19.0, 10.0, 0.2, end_time),
+            MuIRegularisation::Reference,
+            Some(1e5),
+        );
+        let Wall::Polyline { slip, .. } = &mut scene.walls[0] else {
+            unreachable!("the chute's bed is a polyline")
+        };
+        *slip = Slip::Coulomb { friction };
+        scene
+    };
+    for friction in [0.1, 0.25] {
+        let scene = on_bed(friction, 0.4);
+        let mut sim = Simulation::new(&scene).unwrap();
+        sim.run_until(0.2).unwrap();
+        let early = speeds(&sim).0;
+        sim.run_until(0.4).unwrap();
+        let (late, (bottom, top)) = (
+            speeds(&sim).0,
+            bottom_and_top_speeds(&sim, scene.particle_spacing),
+        );
+        let acceleration = (late - early) / 0.2;
+        let expected = scene.gravity.magnitude * (theta.sin() - friction * theta.cos());
+        println!(
+            "mu_w = {friction}: acceleration {acceleration:.4} m/s^2 (g (sin - mu_w cos) = {expected:.4}); at 0.4 s mean {late:.4}, bottom row {bottom:.4}, top row {top:.4} m/s"
+        );
+        assert!(
+            (acceleration - expected).abs() < 0.05 * expected,
+            "mu_w = {friction}: the layer accelerates at {acceleration:.4} m/s^2, Coulomb at {expected:.4}"
+        );
+        assert!(
+            (top - bottom).abs() < 0.02 * late,
+            "mu_w = {friction}: not a plug: bottom row {bottom:.4}, top row {top:.4} m/s"
+        );
+    }
+    let scene = on_bed(0.5, 2.0);
+    let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
+    println!("mu_w = 0.5: worst speed from 1 s to 2 s {worst:.2e} m/s; the cap's creep {creep:.2e} m/s");
+    assert!(
+        worst < 1.5 * creep,
+        "mu_w = 0.5: the layer moves at {worst:.2e} m/s"
+    );
+}
+
+/// Mean speeds (m/s) of the material particles in the lowest and the highest row.
+fn bottom_and_top_speeds(sim: &Simulation, dl: f64) -> (f64, f64) {
+    let kinds = sim.column::<Kinds>().unwrap();
+    let velocities = sim.column::<Velocities>().unwrap();
+    let positions = sim.column::<Positions>().unwrap();
+    let material: Vec<(f64, f64)> = positions
+        .iter()
+        .zip(velocities)
+        .zip(kinds)
+        .filter(|(_, k)| **k == Kind::Material)
+        .map(|((r, u), _)| (r.y, u.length()))
+        .collect();
+    let lowest = material.iter().map(|m| m.0).fold(f64::INFINITY, f64::min);
+    let highest = material.iter().map(|m| m.0).fold(f64::NEG_INFINITY, f64::max);
+    let row_mean = |y: f64| {
+        let row: Vec<f64> = material
+            .iter()
+            .filter(|m| (m.0 - y).abs() < 0.5 * dl)
+            .map(|m| m.1)
+            .collect();
+        row.iter().sum::<f64>() / row.len() as f64
+    };
+    (row_mean(lowest), row_mean(highest))
 }
 
 /// The creep of a Newtonian film of the scene's viscosity cap on its slope (m/s).

@@ -44,10 +44,16 @@ fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
         Slip::NoSlip => {
             format!("Polyline(points: [(0.0, {top}), (0.0, 0.0), (0.5, 0.0)], solid_side: Right)")
         }
-        slip => format!(
-            "Polyline(points: [(0.0, 0.0), (0.5, 0.0)], solid_side: Right), \
-             Polyline(points: [(0.0, {top}), (0.0, 0.0)], solid_side: Right, slip: {slip:?})"
-        ),
+        slip => {
+            let slip = match slip {
+                Slip::Coulomb { friction } => format!("Coulomb(friction: {friction})"),
+                other => format!("{other:?}"),
+            };
+            format!(
+                "Polyline(points: [(0.0, 0.0), (0.5, 0.0)], solid_side: Right), \
+                 Polyline(points: [(0.0, {top}), (0.0, 0.0)], solid_side: Right, slip: {slip})"
+            )
+        }
     };
     let text = format!(
         r#"Scene(
@@ -191,11 +197,11 @@ fn deposits_follow_the_aspect_ratio_regimes() {
 
 /// The runout table of README, Status: (L - L_0) / L_0 and H / L_0 at t = 3 tau_c,
 /// tau_c = sqrt(H_0 / g), when the columns of the experiments have stopped, against the final
-/// values of Lube et al. 2005, for a = 0.5 to 6, against a no-slip back wall and a free-slip
-/// one (`slip: FreeSlip`; the floor holds the grains in both); and its plot, the README's
-/// scenes/images/runout_against_aspect_ratio.png.
+/// values of Lube et al. 2005, for a = 0.5 to 6, against a no-slip back wall, a free-slip one
+/// (`slip: FreeSlip`) and one of Coulomb friction mu_w = 0.2 (the floor holds the grains in
+/// all three); and its plot, the README's scenes/images/runout_against_aspect_ratio.png.
 #[test]
-#[ignore = "measurement: 4 minutes on 2 cores; prints the tables, draws the README's plot"]
+#[ignore = "measurement: 9 minutes on 2 cores; prints the tables, draws the README's plot"]
 fn runout_against_aspect_ratio() {
     let lube_height = |a: f64| if a < 1.15 { a } else { a.powf(0.4) };
     let mut runouts = Vec::new();
@@ -203,6 +209,10 @@ fn runout_against_aspect_ratio() {
     for (back_wall, label) in [
         (Slip::NoSlip, "Talus, no-slip back wall"),
         (Slip::FreeSlip, "Talus, free-slip back wall"),
+        (
+            Slip::Coulomb { friction: 0.2 },
+            "Talus, back wall of friction 0.2",
+        ),
     ] {
         println!("{label}:");
         println!(

@@ -342,6 +342,13 @@ const CASES: &[Case] = &[
         fragments: &["must lie in (0, 1), got 1.5"],
     },
     Case {
+        file: "wall_friction_negative.ron",
+        code: 2,
+        at: Some((11, 82)),
+        field: Some("walls[0].slip.friction"),
+        fragments: &["must be finite and at least 0, got -0.2"],
+    },
+    Case {
         file: "runout_front_depth_zero.ron",
         code: 2,
         at: Some((13, 36)),

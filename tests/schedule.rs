@@ -1,7 +1,7 @@
 //! A scene gets only the systems and columns its effects need.
 
 use talus::particles::{
-    FreeSlipWalls, GateMembers, Kind, Kinds, PressureAccelerations, Viscosities, WallParents,
+    GateMembers, Kind, Kinds, PressureAccelerations, Viscosities, WallFrictions, WallParents,
 };
 use talus::{Scene, Simulation};
 
@@ -110,22 +110,27 @@ fn the_profile_accounts_for_every_scheduled_system_and_step() {
 }
 
 #[test]
-fn only_a_scene_with_a_free_slip_wall_holds_the_free_slip_column() {
+fn only_a_scene_with_a_wall_that_is_not_no_slip_holds_the_wall_friction_column() {
     let tank = |slip: &str| format!("walls: [Tank(min: (0.0, 0.0), max: (0.2, 0.2), open_top: true{slip})]");
     let rough = Simulation::new(&scene("Newtonian(viscosity: 1.0e-3)", &tank(""))).unwrap();
-    assert!(rough.column::<FreeSlipWalls>().is_none());
-    let smooth = Simulation::new(&scene("Newtonian(viscosity: 1.0e-3)", &tank(", slip: FreeSlip"))).unwrap();
-    let (flags, kinds) = (
-        smooth.column::<FreeSlipWalls>().unwrap(),
-        smooth.column::<Kinds>().unwrap(),
-    );
-    assert!(
-        flags
-            .iter()
-            .zip(kinds.iter())
-            .all(|(&free, &kind)| free == (kind != Kind::Material)),
-        "every wall and ghost particle of the tank slides, no material particle does"
-    );
+    assert!(rough.column::<WallFrictions>().is_none());
+    for (slip, friction) in [(", slip: FreeSlip", 0.0), (", slip: Coulomb(friction: 0.3)", 0.3)] {
+        let smooth = Simulation::new(&scene("Newtonian(viscosity: 1.0e-3)", &tank(slip))).unwrap();
+        let (frictions, kinds) = (
+            smooth.column::<WallFrictions>().unwrap(),
+            smooth.column::<Kinds>().unwrap(),
+        );
+        assert!(
+            frictions.iter().zip(kinds.iter()).all(|(&mu, &kind)| {
+                if kind == Kind::Material {
+                    mu == f64::INFINITY
+                } else {
+                    mu == friction
+                }
+            }),
+            "every wall and ghost particle of the tank has mu_w = {friction}, no material particle has one"
+        );
+    }
 }
 
 #[test]

@@ -2,6 +2,7 @@
 pub mod gates;
 pub mod outlet;
 pub mod periodic;
+pub mod wall_friction;
 
 use crate::particles::{ColumnRegistry, Kinds, WallParents};
 use bevy_ecs::prelude::*;

@@ -12,19 +12,21 @@
 //! (backward Euler, solved in `viscous_solve.rs`), from the same operator.
 //!
 //! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, PressureAccelerations (with the
-//! incremental splitting), Viscosities, WallOffsets and FreeSlipWalls (when a rheology is
-//! scheduled; the last if the scene has a free-slip wall); `predict_implicit` also
-//! ViscousSolver. Writes: Accelerations (the predictor's
-//! acceleration (u* - u^k) / dt), Velocities (u*), Positions (r*); `predict_implicit` also
-//! ViscousScratch, ViscousSolveStats and Warnings (once, if CG does not converge).
+//! incremental splitting), Viscosities and WallOffsets (when a rheology is scheduled),
+//! WallFrictions and WallGrips (walls that are not no-slip, of Coulomb friction); `predict_implicit`
+//! also ViscousSolver. Writes: Accelerations (the predictor's acceleration (u* - u^k) / dt),
+//! Velocities (u*), Positions (r*); `predict_implicit` also ViscousScratch,
+//! ViscousSolveStats and Warnings (once, if CG does not converge).
 
-use super::viscous_solve::{self, ViscousOperator, ViscousScratch, ViscousSolveStats, ViscousSolver};
+use super::viscous_solve::{
+    self, ViscousOperator, ViscousScratch, ViscousSolveStats, ViscousSolver, WallFriction,
+};
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::NeighbourGrid;
 use crate::parameters::{SimClock, SolverParameters, Warnings};
 use crate::particles::{
-    Accelerations, FreeSlipWalls, Kind, Kinds, Positions, PressureAccelerations, Velocities, Viscosities,
-    WallOffsets,
+    Accelerations, Kind, Kinds, Positions, PressureAccelerations, Velocities, Viscosities, WallFrictions,
+    WallGrips, WallOffsets,
 };
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -36,7 +38,8 @@ pub fn predict(
     kinds: Res<Kinds>,
     viscosities: Option<Res<Viscosities>>,
     wall_offsets: Option<Res<WallOffsets>>,
-    free_slip: Option<Res<FreeSlipWalls>>,
+    frictions: Option<Res<WallFrictions>>,
+    grips: Option<Res<WallGrips>>,
     pressure: Option<Res<PressureAccelerations>>,
     mut accelerations: ResMut<Accelerations>,
     mut velocities: ResMut<Velocities>,
@@ -47,7 +50,7 @@ pub fn predict(
         .zip(wall_offsets.as_deref())
         .map(|(eta, offsets)| {
             ViscousOperator::new(&grid, &positions, eta, &kinds, offsets, params.lattice.kernel())
-                .for_scene(&params, free_slip.as_deref())
+                .for_scene(&params, WallFriction::of(frictions.as_deref(), grips.as_deref()))
         });
     let stress = operator
         .as_ref()
@@ -70,7 +73,8 @@ pub fn predict_implicit(
     kinds: Res<Kinds>,
     viscosities: Res<Viscosities>,
     wall_offsets: Res<WallOffsets>,
-    free_slip: Option<Res<FreeSlipWalls>>,
+    frictions: Option<Res<WallFrictions>>,
+    grips: Option<Res<WallGrips>>,
     solver: Res<ViscousSolver>,
     mut scratch: ResMut<ViscousScratch>,
     mut stats: ResMut<ViscousSolveStats>,
@@ -88,7 +92,7 @@ pub fn predict_implicit(
         &wall_offsets,
         params.lattice.kernel(),
     )
-    .for_scene(&params, free_slip.as_deref());
+    .for_scene(&params, WallFriction::of(frictions.as_deref(), grips.as_deref()));
     viscous_solve::store_rows(&operator, &kinds, &mut scratch);
     let stress = |i| scratch.stored_sum(i, &velocities);
     explicit_accelerations(

@@ -29,9 +29,13 @@
 //!   wall line: plane Poiseuille flow was 20 % off the parabola at h/DL = 20 and 10 % at 40;
 //!   with the extrapolation 0.96 % and 0.27 % (tests/viscous.rs; a cap of 10 gave 0.87 % at
 //!   h/DL = 20, 1.5 as Morris et al. 7.8 %).
-//! - With a particle of a free-slip wall (`slip: FreeSlip`), W_ij = 0: j stands for a wall
-//!   that moves with the material particle, v_j = v_i, so the wall exerts no shear stress
-//!   (its pressure still holds the material: `corrector.rs`).
+//! - With a particle of a wall of Coulomb friction mu_w (`slip: Coulomb(friction: ..)`),
+//!   eta_ij is multiplied by the material particle's grip g_i in [0, 1]: 1 while it sticks,
+//!   the share of the no-slip traction that mu_w times the wall's normal force allows when
+//!   it slides (`systems/boundaries/wall_friction.rs`). A free-slip wall (`slip: FreeSlip`)
+//!   is mu_w = 0, g = 0: W_ij = 0, j stands for a wall that moves with the material particle,
+//!   so the wall exerts no shear stress (its pressure still holds the material:
+//!   `corrector.rs`).
 //!
 //! [`ViscousOperator::for_each_weight`] is its one neighbour loop: the explicit predictor
 //! sums over it, and the implicit one stores its W_ij once per step ([`store_rows`];
@@ -80,7 +84,7 @@
 use crate::grid::NeighbourGrid;
 use crate::kernel::Kernel;
 use crate::parameters::SolverParameters;
-use crate::particles::{FreeSlipWalls, Kind};
+use crate::particles::{Kind, WallFrictions, WallGrips};
 use crate::scene::ViscosityMean;
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
@@ -106,9 +110,39 @@ pub struct ViscousOperator<'a> {
     /// How a pair's viscosities are averaged; arithmetic from [`ViscousOperator::new`], the
     /// scene's from [`ViscousOperator::for_scene`].
     pub viscosity_mean: ViscosityMean,
-    /// Which boundary particles belong to a free-slip wall; none from [`ViscousOperator::new`],
-    /// the scene's from [`ViscousOperator::for_scene`].
-    pub free_slip: Option<&'a [bool]>,
+    /// The walls' friction, where the scene has a wall that is not no-slip; none from
+    /// [`ViscousOperator::new`], the scene's from [`ViscousOperator::for_scene`].
+    pub friction: Option<WallFriction<'a>>,
+}
+
+/// How the walls that are not no-slip grip the material: each boundary particle's friction
+/// coefficient mu_w, and each material particle's grip on the walls of Coulomb friction.
+#[derive(Clone, Copy)]
+pub struct WallFriction<'a> {
+    pub coefficients: &'a [f64],
+    /// Exists where the scene has a wall of finite, positive friction.
+    pub grips: Option<&'a [f64]>,
+}
+
+impl<'a> WallFriction<'a> {
+    /// The scene's wall friction, if it has a wall that is not no-slip.
+    pub fn of(coefficients: Option<&'a WallFrictions>, grips: Option<&'a WallGrips>) -> Option<Self> {
+        coefficients.map(|c| Self {
+            coefficients: c.as_slice(),
+            grips: grips.map(|g| g.as_slice()),
+        })
+    }
+
+    /// The share of the no-slip traction that boundary particle j's wall exerts on material
+    /// particle i: 1 for no slip, 0 for free slip, i's grip for Coulomb friction.
+    #[inline(always)]
+    pub fn grip(&self, i: usize, j: usize) -> f64 {
+        match self.coefficients[j] {
+            f64::INFINITY => 1.0,
+            0.0 => 0.0,
+            _ => self.grips.map_or(1.0, |g| g[i]),
+        }
+    }
 }
 
 impl<'a> ViscousOperator<'a> {
@@ -129,17 +163,17 @@ impl<'a> ViscousOperator<'a> {
             kernel,
             walls_hold_stress: false,
             viscosity_mean: ViscosityMean::Arithmetic,
-            free_slip: None,
+            friction: None,
         }
     }
 
-    /// The operator with the scene's wall model, pair mean and free-slip walls (the column,
-    /// where the scene has any).
-    pub fn for_scene(self, params: &SolverParameters, free_slip: Option<&'a FreeSlipWalls>) -> Self {
+    /// The operator with the scene's wall model, pair mean and wall friction (where the
+    /// scene has a wall that is not no-slip).
+    pub fn for_scene(self, params: &SolverParameters, friction: Option<WallFriction<'a>>) -> Self {
         Self {
             walls_hold_stress: params.walls_hold_stress,
             viscosity_mean: params.viscosity_mean,
-            free_slip: free_slip.map(|f| f.as_slice()),
+            friction,
             ..self
         }
     }
@@ -147,11 +181,7 @@ impl<'a> ViscousOperator<'a> {
     /// eta_ij of material particle i (viscosity `eta_i`) and particle j.
     #[inline(always)]
     fn pair_viscosity(&self, eta_i: f64, eta_j: f64) -> f64 {
-        match self.viscosity_mean {
-            ViscosityMean::Arithmetic => 0.5 * (eta_i + eta_j),
-            // Zero where both are (max keeps 0 / 0 out).
-            ViscosityMean::Harmonic => 2.0 * eta_i * eta_j / (eta_i + eta_j).max(f64::MIN_POSITIVE),
-        }
+        self.viscosity_mean.of(eta_i, eta_j)
     }
 
     /// Calls `f(j, W_ij)` for the neighbours of particle `i` (and candidates with
@@ -163,11 +193,16 @@ impl<'a> ViscousOperator<'a> {
             .for_each_candidate(i, self.positions[i], self.positions, |j, rij, r2| {
                 let eta_ij = match self.kinds[j] {
                     Kind::Material => self.pair_viscosity(eta_i, self.eta[j]),
-                    _ if self.free_slip.is_some_and(|slides| slides[j]) => 0.0,
-                    _ if self.walls_hold_stress => {
-                        self.pair_viscosity(eta_i, self.eta[j]) * no_slip_factor(rij, self.wall_offsets[j])
+                    _ => {
+                        let offset = self.wall_offsets[j];
+                        let eta = if self.walls_hold_stress {
+                            self.pair_viscosity(eta_i, self.eta[j])
+                        } else {
+                            eta_i
+                        };
+                        let grip = self.friction.map_or(1.0, |f| f.grip(i, j));
+                        eta * grip * no_slip_factor(rij, offset)
                     }
-                    _ => eta_i * no_slip_factor(rij, self.wall_offsets[j]),
                 };
                 f(j, eta_ij * self.kernel.weight(r2.sqrt()));
             });

@@ -17,22 +17,26 @@
 //! the extrapolation mu = 0.458-0.465 through the lower 80 %). Only material particles get a
 //! strain rate, unless walls hold a stress (`WallModel::Extrapolated`): then a boundary
 //! particle gets one too, from its neighbours' velocities as they are (the no-slip
-//! extrapolation is the material's view of the wall). The particles of a free-slip wall
-//! (`slip: FreeSlip`) stand for a wall moving with the material particle, u_j - u_i = 0: they
-//! keep the support of C_i whole, and the wall shears nothing.
+//! extrapolation is the material's view of the wall). At a wall of Coulomb friction the
+//! extrapolated difference is scaled by the particle's grip on it (the last step's:
+//! `systems/boundaries/wall_friction.rs`), so a sliding particle sees the shear that the
+//! wall's limited traction sustains. The particles of a free-slip wall (`slip: FreeSlip`, grip 0) stand for a
+//! wall moving with the material particle, u_j - u_i = 0: they keep the support of C_i
+//! whole, and the wall shears nothing.
 //!
 //! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, WallOffsets,
-//! FreeSlipWalls (if the scene has a free-slip wall). Writes: StrainRates (material
-//! particles, and boundary particles where walls hold a stress).
+//! WallFrictions and WallGrips (if the scene has a wall that is not no-slip, one of Coulomb
+//! friction). Writes: StrainRates (material particles, and boundary particles where
+//! walls hold a stress).
 
 use crate::grid::NeighbourGrid;
 use crate::kernel::DIMENSIONS;
 use crate::parameters::SolverParameters;
 use crate::particles::{
-    FreeSlipWalls, Kind, Kinds, Positions, StrainRates, SymmetricTensor, Velocities, WallOffsets,
+    Kind, Kinds, Positions, StrainRates, SymmetricTensor, Velocities, WallFrictions, WallGrips, WallOffsets,
 };
 use crate::systems::CHUNK;
-use crate::systems::motion::viscous_solve::no_slip_factor;
+use crate::systems::motion::viscous_solve::{WallFriction, no_slip_factor};
 use bevy_ecs::prelude::*;
 use glam::{DMat2, DVec2};
 use rayon::prelude::*;
@@ -47,10 +51,11 @@ pub fn strain_rate(
     positions: Res<Positions>,
     velocities: Res<Velocities>,
     wall_offsets: Res<WallOffsets>,
-    free_slip: Option<Res<FreeSlipWalls>>,
+    frictions: Option<Res<WallFrictions>>,
+    grips: Option<Res<WallGrips>>,
     mut strain_rates: ResMut<StrainRates>,
 ) {
-    let free_slip = free_slip.as_deref().map(|f| f.as_slice());
+    let friction = WallFriction::of(frictions.as_deref(), grips.as_deref());
     let (kernel, n0) = (params.lattice.kernel(), params.lattice.n0);
     let lattice_scale = n0 / DIMENSIONS;
     let singular = SINGULAR * lattice_scale * lattice_scale;
@@ -71,8 +76,11 @@ pub fn strain_rate(
                 let du = match kinds[j] {
                     Kind::Material => velocities[j] - ui,
                     _ if boundary => velocities[j] - ui,
-                    _ if free_slip.is_some_and(|slides| slides[j]) => DVec2::ZERO,
-                    _ => (velocities[j] - ui) * no_slip_factor(rij, wall_offsets[j]),
+                    _ => {
+                        let offset = wall_offsets[j];
+                        let grip = friction.map_or(1.0, |f| f.grip(i, j));
+                        (velocities[j] - ui) * (grip * no_slip_factor(rij, offset))
+                    }
                 };
                 // Column b of an outer product a (x) r is a * r_b.
                 shear += DMat2::from_cols(du * (w * rij.x), du * (w * rij.y));

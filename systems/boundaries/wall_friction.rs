@@ -1,0 +1,79 @@
+//! Coulomb wall friction (`slip: Coulomb(friction: mu_w)`): each material particle's grip
+//! g_i in [0, 1] on the walls of finite, positive friction, the share of the no-slip
+//! traction that they transmit:
+//!   T_i = (2 D_m / (lambda n0 rho)) sum_j eta_ij beta_ij w_ij (u_j - u_i),
+//!   N_i = (1 / (M rho)) sum_j mu_w,j (p_i + p_j) w'(r_ij) r_ij / |r_ij|,
+//!   g_i = min(1, |N_i| / |T_i|),
+//! over the particles j of those walls, with eta_ij and beta_ij as the viscous operator
+//! pairs them (`systems/motion/viscous_solve.rs`) and N_i the walls' pressure force on i in
+//! the Hamiltonian form at n = n0 (M the lattice's derivative moment), weighted by each wall's
+//! mu_w. A particle sticks while the no-slip traction is within mu_w times the wall's normal
+//! force on it, and slides with the traction mu_w |N_i| beyond. Since the walls' pressure
+//! forces on all the particles add up to the walls' normal load, a sliding plug feels
+//! mu_w times its normal load in all, as Coulomb's law says (tests/chute.rs: a layer on an
+//! inclined bed accelerates at g (sin theta - mu_w cos theta)). A cap on each pair's
+//! stress at mu_w p_i instead gave 8-9 % less, since the rows within r_e of the wall carry
+//! less pressure than the wall line; the wall particles' own pressure gave 9-10 % more.
+//! The grip uses the velocities at the step's start, this step's eta and the last step's
+//! pressure (lagged, as eta is); the strain rate of the next step reads it too.
+//!
+//! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, Viscosities,
+//! Pressures, WallOffsets, WallFrictions. Writes: WallGrips.
+
+use crate::grid::NeighbourGrid;
+use crate::parameters::SolverParameters;
+use crate::particles::{
+    Kind, Kinds, Positions, Pressures, Velocities, Viscosities, WallFrictions, WallGrips, WallOffsets,
+};
+use crate::systems::CHUNK;
+use crate::systems::motion::viscous_solve::no_slip_factor;
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use rayon::prelude::*;
+
+pub fn grip_walls(
+    params: Res<SolverParameters>,
+    grid: Res<NeighbourGrid>,
+    kinds: Res<Kinds>,
+    positions: Res<Positions>,
+    velocities: Res<Velocities>,
+    viscosities: Res<Viscosities>,
+    pressures: Res<Pressures>,
+    wall_offsets: Res<WallOffsets>,
+    frictions: Res<WallFrictions>,
+    mut grips: ResMut<WallGrips>,
+) {
+    let lattice = &params.lattice;
+    let kernel = lattice.kernel();
+    let traction = lattice.laplacian_coefficient() / params.density;
+    let normal = 1.0 / (lattice.derivative_moment * params.density);
+    let (positions, velocities, eta, p) = (&positions.0, &velocities.0, &viscosities.0, &pressures.0);
+    grips
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(CHUNK)
+        .for_each(|(i, grip)| {
+            if kinds[i] != Kind::Material {
+                return;
+            }
+            let ui = velocities[i];
+            let (mut no_slip, mut limit) = (DVec2::ZERO, DVec2::ZERO);
+            grid.for_each_neighbour(i, positions[i], positions, |j, rij, r2| {
+                let mu = frictions[j];
+                if kinds[j] == Kind::Material || mu == 0.0 || mu == f64::INFINITY {
+                    return;
+                }
+                let r = r2.sqrt();
+                let eta_ij = if params.walls_hold_stress {
+                    params.viscosity_mean.of(eta[i], eta[j])
+                } else {
+                    eta[i]
+                };
+                no_slip +=
+                    eta_ij * no_slip_factor(rij, wall_offsets[j]) * kernel.weight(r) * (velocities[j] - ui);
+                limit += mu * (p[i] + p[j]) * kernel.derivative(r) / r * rij;
+            });
+            let (no_slip, limit) = (traction * no_slip.length(), normal * limit.length());
+            *grip = if no_slip <= limit { 1.0 } else { limit / no_slip };
+        });
+}
