@@ -278,7 +278,7 @@ fn runout_against_aspect_ratio() {
 /// DL = 1.25 to 0.625 mm must be smaller than from 2.5 to 1.25 mm. a = 2 is printed beside
 /// them at two spacings (the third would take 15 minutes on its own).
 #[test]
-#[ignore = "measurement: the README's resolution table (about 20 minutes on 1 core)"]
+#[ignore = "measurement, and not met since the incremental pressure splitting: at a = 1 the 2 d front moved 0.06, then 0.16 L_0 (README, column collapse, Against resolution; 19 minutes on 2 cores)"]
 fn runout_against_resolution() {
     println!(
         "| a | DL (mm) | L_0 / DL | extreme particle: (L - L_0) / L_0 | where h >= 2 d | Lube 2005 | H / L_0 | stops at (s) |"
