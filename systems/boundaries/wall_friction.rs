@@ -26,7 +26,7 @@ use crate::particles::{
     Kind, Kinds, Positions, Pressures, Velocities, Viscosities, WallFrictions, WallGrips, WallOffsets,
 };
 use crate::systems::CHUNK;
-use crate::systems::motion::viscous_solve::no_slip_factor;
+use crate::systems::motion::viscous_solve::{no_slip_factor, wall_pair_viscosity};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
@@ -64,11 +64,8 @@ pub fn grip_walls(
                     return;
                 }
                 let r = r2.sqrt();
-                let eta_ij = if params.walls_hold_stress {
-                    params.viscosity_mean.of(eta[i], eta[j])
-                } else {
-                    eta[i]
-                };
+                let eta_ij =
+                    wall_pair_viscosity(params.walls_hold_stress, params.viscosity_mean, eta[i], eta[j]);
                 no_slip +=
                     eta_ij * no_slip_factor(rij, wall_offsets[j]) * kernel.weight(r) * (velocities[j] - ui);
                 limit += mu * (p[i] + p[j]) * kernel.derivative(r) / r * rij;

@@ -13,10 +13,11 @@
 //!
 //! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, PressureAccelerations (with the
 //! incremental splitting), Viscosities and WallOffsets (when a rheology is scheduled),
-//! WallFrictions and WallGrips (walls that are not no-slip, of Coulomb friction); `predict_implicit`
-//! also ViscousSolver. Writes: Accelerations (the predictor's acceleration (u* - u^k) / dt),
-//! Velocities (u*), Positions (r*); `predict_implicit` also ViscousScratch,
-//! ViscousSolveStats and Warnings (once, if CG does not converge).
+//! WallFrictions and WallGrips (where walls are not no-slip; the grips where they have
+//! Coulomb friction); `predict_implicit` also ViscousSolver. Writes: Accelerations (the
+//! predictor's acceleration (u* - u^k) / dt), Velocities (u*), Positions (r*);
+//! `predict_implicit` also ViscousScratch, ViscousSolveStats and Warnings (once, if CG does
+//! not converge).
 
 use super::viscous_solve::{
     self, ViscousOperator, ViscousScratch, ViscousSolveStats, ViscousSolver, WallFriction,

@@ -178,12 +178,6 @@ impl<'a> ViscousOperator<'a> {
         }
     }
 
-    /// eta_ij of material particle i (viscosity `eta_i`) and particle j.
-    #[inline(always)]
-    fn pair_viscosity(&self, eta_i: f64, eta_j: f64) -> f64 {
-        self.viscosity_mean.of(eta_i, eta_j)
-    }
-
     /// Calls `f(j, W_ij)` for the neighbours of particle `i` (and candidates with
     /// W_ij = 0), in the grid's order.
     #[inline(always)]
@@ -192,14 +186,15 @@ impl<'a> ViscousOperator<'a> {
         self.grid
             .for_each_candidate(i, self.positions[i], self.positions, |j, rij, r2| {
                 let eta_ij = match self.kinds[j] {
-                    Kind::Material => self.pair_viscosity(eta_i, self.eta[j]),
+                    Kind::Material => self.viscosity_mean.of(eta_i, self.eta[j]),
                     _ => {
                         let offset = self.wall_offsets[j];
-                        let eta = if self.walls_hold_stress {
-                            self.pair_viscosity(eta_i, self.eta[j])
-                        } else {
-                            eta_i
-                        };
+                        let eta = wall_pair_viscosity(
+                            self.walls_hold_stress,
+                            self.viscosity_mean,
+                            eta_i,
+                            self.eta[j],
+                        );
                         let grip = self.friction.map_or(1.0, |f| f.grip(i, j));
                         eta * grip * no_slip_factor(rij, offset)
                     }
@@ -218,6 +213,17 @@ impl<'a> ViscousOperator<'a> {
             diagonal += w;
         });
         (sum, diagonal)
+    }
+}
+
+/// eta_ij of material particle i and a wall or ghost particle j, before the no-slip factor:
+/// the pair mean where walls hold a stress (`WallModel::Extrapolated`), else i's own.
+#[inline(always)]
+pub fn wall_pair_viscosity(walls_hold_stress: bool, mean: ViscosityMean, eta_i: f64, eta_j: f64) -> f64 {
+    if walls_hold_stress {
+        mean.of(eta_i, eta_j)
+    } else {
+        eta_i
     }
 }
 
