@@ -33,8 +33,11 @@ pub struct SolverParameters {
     pub viscous_term: ViscousTerm,
     /// Where the equation of state takes its number density from.
     pub number_density: NumberDensity,
-    /// Whether boundary particles hold a stress of their own (`WallModel::Extrapolated`).
+    /// Whether boundary particles hold a stress of their own (`WallModel::Extrapolated`,
+    /// `ExtrapolatedShear`).
     pub walls_hold_stress: bool,
+    /// Whether their strain rate is the material's extrapolated (`ExtrapolatedShear`).
+    pub walls_take_material_shear: bool,
     /// The viscous operator's pair viscosity.
     pub viscosity_mean: ViscosityMean,
     /// Domain corners (m).
@@ -72,7 +75,8 @@ impl SolverParameters {
             pressure_gradient: scene.solver.pressure_gradient,
             viscous_term: scene.solver.viscous_term.clone(),
             number_density: scene.solver.density.clone(),
-            walls_hold_stress: scene.solver.walls == WallModel::Extrapolated,
+            walls_hold_stress: scene.solver.walls.extrapolates(),
+            walls_take_material_shear: scene.solver.walls == WallModel::ExtrapolatedShear,
             viscosity_mean: scene
                 .solver
                 .viscosity_mean

@@ -641,6 +641,19 @@ pub enum WallModel {
     /// viscosity, as material pairs do (the thesis, section 2.2). The bed's friction is then
     /// mu times the load it carries, which a thin front whose own pressure is zero lacks.
     Extrapolated,
+    /// As `Extrapolated`, but a boundary particle's strain rate is its material neighbours'
+    /// Shepard mean instead of its own (`systems/stress/strain_rate.rs`): its viscosity is
+    /// then the bed's at the material's shear, where the ghost rows' own strain rates, from
+    /// a support mostly at rest, drive their viscosity up to the cap.
+    ExtrapolatedShear,
+}
+
+impl WallModel {
+    /// Whether boundary particles carry the material's extrapolated pressure and hold a
+    /// stress.
+    pub fn extrapolates(self) -> bool {
+        self != WallModel::Continuity
+    }
 }
 
 /// How the predictor integrates the stress divergence (physics.md, "Time step").

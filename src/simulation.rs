@@ -9,9 +9,7 @@ use crate::particles::{
     Velocities, Viscosities, WallFrictions, WallGrips, WallOffsets, WallParents,
 };
 use crate::recording::{PointFields, Recorder};
-use crate::scene::{
-    DepthProfileSpec, NumberDensity, PressureSplitting, Probe, Scene, TimeStep, ViscousTerm, WallModel,
-};
+use crate::scene::{DepthProfileSpec, NumberDensity, PressureSplitting, Probe, Scene, TimeStep, ViscousTerm};
 use crate::schedule::{Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
 use crate::systems::output::bottom_pressure::{self, BottomPressure, BottomPressures};
@@ -206,7 +204,7 @@ impl Simulation {
         );
         step.add(Stage::Pressure, "pressure", pressure::equation_of_state::pressure);
         let has_boundaries = !scene.walls.is_empty() || !scene.gates.is_empty();
-        if scene.solver.walls == WallModel::Extrapolated && has_boundaries {
+        if scene.solver.walls.extrapolates() && has_boundaries {
             world.insert_resource(pressure::wall_pressure::WallPressureScratch::default());
             step.add(
                 Stage::Pressure,

@@ -6,7 +6,7 @@
 
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::profiles::{layer_errors, rows, uniform_layer};
-use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Slip, Wall};
+use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Slip, Wall, WallModel};
 use talus::systems::stress::barker_gray2017_mu_i::BarkerGrayMuIRheology;
 use talus::{Scene, Simulation};
 
@@ -92,6 +92,30 @@ fn layer_at_24_5_degrees_reaches_bagnolds_profile() {
         errors.friction_max < 0.03,
         "mu off tan(theta) by {:.3}",
         errors.friction_max
+    );
+}
+
+/// A thin layer, H/DL = 6, at 24.5 deg on walls that carry the material's extrapolated
+/// pressure and strain rate (`WallModel::ExtrapolatedShear`): the wall and ghost particles
+/// hold the bed's stress at the material's shear, so the layer shears down to the bed as
+/// Bagnold's does: measured 5.5 % (relative L2, 2.5-3 s; 3.8 % by 4.5-5 s). With the walls'
+/// own strain rates (`WallModel::Extrapolated`) the ghost rows, their supports mostly at
+/// rest, see a fraction of the bed's shear, take the viscosity cap and hold the lower rows
+/// still (94 % off); with the continuity walls the layer runs 32 % fast (both at 1.5-2 s).
+#[test]
+fn thin_layer_on_walls_of_the_materials_shear_reaches_bagnolds_profile() {
+    let mut scene = chute(24.5, 6.0, 2.5, 3.0);
+    scene.solver.walls = WallModel::ExtrapolatedShear;
+    let mut sim = Simulation::new(&scene).unwrap();
+    sim.run_until(scene.end_time).unwrap();
+    let samples = &sim.depth_profiles()[0];
+    let layer = uniform_layer(&scene, samples).unwrap();
+    let errors = layer_errors(&rows(samples), &layer, scene.particle_spacing).unwrap();
+    println!("depth {:.4} m; {errors:?}", layer.depth);
+    assert!(
+        errors.velocity_l2 < 0.08,
+        "velocity off Bagnold by {:.3} (L2)",
+        errors.velocity_l2
     );
 }
 

@@ -21,7 +21,7 @@
 //!     harmonic; Herschel-Bulkley 57.3 % and 22.9 %, against 19.0 % and 4.7 %.
 //! - With a wall or ghost particle j, eta_ij = beta_ij eta_i: the material particle's own
 //!   viscosity (a boundary particle has no rheology of its own), or beta_ij times the pair
-//!   mean where walls hold a stress (`WallModel::Extrapolated`); beta_ij is the no-slip
+//!   mean where walls hold a stress (`WallModel::Extrapolated`, `ExtrapolatedShear`); beta_ij is the no-slip
 //!   factor of Morris, Fox & Zhu (1997), which makes j stand for the velocity extrapolated
 //!   linearly through the wall line, v_j = v_w - (d_j / d_i)(v_i - v_w), d the distances to
 //!   the line: beta = 1 + d_j / d_i, capped at `MAX_NO_SLIP_FACTOR`. With beta = 1 (walls at
@@ -104,7 +104,8 @@ pub struct ViscousOperator<'a> {
     pub wall_offsets: &'a [DVec2],
     /// The weight function.
     pub kernel: Kernel,
-    /// Whether boundary particles hold a viscosity of their own (`WallModel::Extrapolated`);
+    /// Whether boundary particles hold a viscosity of their own (`WallModel::Extrapolated`,
+    /// `ExtrapolatedShear`);
     /// false from [`ViscousOperator::new`], the scene's from [`ViscousOperator::for_scene`].
     pub walls_hold_stress: bool,
     /// How a pair's viscosities are averaged; arithmetic from [`ViscousOperator::new`], the
@@ -217,7 +218,8 @@ impl<'a> ViscousOperator<'a> {
 }
 
 /// eta_ij of material particle i and a wall or ghost particle j, before the no-slip factor:
-/// the pair mean where walls hold a stress (`WallModel::Extrapolated`), else i's own.
+/// the pair mean where walls hold a stress (`WallModel::Extrapolated`, `ExtrapolatedShear`),
+/// else i's own.
 #[inline(always)]
 pub fn wall_pair_viscosity(walls_hold_stress: bool, mean: ViscosityMean, eta_i: f64, eta_j: f64) -> f64 {
     if walls_hold_stress {

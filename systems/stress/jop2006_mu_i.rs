@@ -10,8 +10,9 @@
 //! the friction factor is the I -> infinity limit mu_2 if the particle shears (gaseous),
 //! and 0 if it does not.
 //! Only material particles are evaluated, and at a wall the viscous operator uses the
-//! material particle's own viscosity, unless walls hold a stress (`WallModel::Extrapolated`):
-//! then boundary particles are evaluated too, at their extrapolated pressure.
+//! material particle's own viscosity, unless walls hold a stress (`WallModel::Extrapolated`,
+//! `ExtrapolatedShear`): then boundary particles are evaluated too, at their extrapolated
+//! pressure and their strain rate (`systems/stress/strain_rate.rs` says which).
 //!
 //! Reads: MuIRheology, SolverParameters, Kinds, Pressures (p^k, from the previous step), StrainRates. Writes:
 //! Viscosities, FrictionFactors, InertialNumbers, FlowRegimes (material particles).

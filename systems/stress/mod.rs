@@ -138,7 +138,7 @@ pub trait ShearRateLaw: Resource {
 
 /// The stress slot of a [`ShearRateLaw`]: eta = law(|eps|) on every material particle (at a
 /// wall the viscous operator uses the material particle's own viscosity), and on boundary
-/// particles too where walls hold a stress (`WallModel::Extrapolated`).
+/// particles too where walls hold a stress (`WallModel::Extrapolated`, `ExtrapolatedShear`).
 ///
 /// Reads: L, SolverParameters, Kinds, StrainRates. Writes: Viscosities.
 pub fn shear_rate_stress<L: ShearRateLaw>(

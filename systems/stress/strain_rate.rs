@@ -17,7 +17,16 @@
 //! the extrapolation mu = 0.458-0.465 through the lower 80 %). Only material particles get a
 //! strain rate, unless walls hold a stress (`WallModel::Extrapolated`): then a boundary
 //! particle gets one too, from its neighbours' velocities as they are (the no-slip
-//! extrapolation is the material's view of the wall). At a wall of Coulomb friction the
+//! extrapolation is the material's view of the wall). With `WallModel::ExtrapolatedShear`
+//! it gets instead the Shepard mean of its material neighbours' strain rates,
+//!   eps_w = sum_j eps_j w_wj / sum_j w_wj,
+//! as its pressure is the material's extrapolated (`systems/pressure/wall_pressure.rs`), so
+//! its viscosity mu(I) p_w / |eps_w| is the bed's at the shear the material has there. From
+//! its own velocities a ghost row deep in the wall sees a support mostly at rest and a
+//! fraction of the bed's shear, and its viscosity rises to the cap: measured on the periodic
+//! chute at 24.5 deg, H/DL = 10, the lower rows stayed nearly static under a top at
+//! 0.11 m/s (Bagnold: 0.41), where the Shepard mean gives 0.40 m/s. At a wall of Coulomb
+//! friction the
 //! extrapolated difference is scaled by the particle's grip on it (the last step's:
 //! `systems/boundaries/wall_friction.rs`), so a sliding particle sees the shear that the
 //! wall's limited traction sustains. The particles of a free-slip wall (`slip: FreeSlip`, grip 0) stand for a
@@ -27,7 +36,8 @@
 //! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, WallOffsets,
 //! WallFrictions and WallGrips (if the scene has a wall that is not no-slip, one of Coulomb
 //! friction). Writes: StrainRates (material particles, and boundary particles where
-//! walls hold a stress).
+//! walls hold a stress), its scratch (a `Local`, sized once, used with
+//! `WallModel::ExtrapolatedShear`).
 
 use crate::grid::NeighbourGrid;
 use crate::kernel::DIMENSIONS;
@@ -54,6 +64,7 @@ pub fn strain_rate(
     frictions: Option<Res<WallFrictions>>,
     grips: Option<Res<WallGrips>>,
     mut strain_rates: ResMut<StrainRates>,
+    mut scratch: Local<Vec<SymmetricTensor>>,
 ) {
     let friction = WallFriction::of(frictions.as_deref(), grips.as_deref());
     let (kernel, n0) = (params.lattice.kernel(), params.lattice.n0);
@@ -66,7 +77,7 @@ pub fn strain_rate(
         .with_min_len(CHUNK)
         .for_each(|(i, eps)| {
             let boundary = kinds[i] != Kind::Material;
-            if boundary && !params.walls_hold_stress {
+            if boundary && (!params.walls_hold_stress || params.walls_take_material_shear) {
                 return;
             }
             let ui = velocities[i];
@@ -93,6 +104,60 @@ pub fn strain_rate(
             };
             *eps = symmetric_part_doubled(gradient);
         });
+    if params.walls_take_material_shear {
+        extrapolate_to_walls(
+            &params,
+            &grid,
+            &kinds.0,
+            positions,
+            &mut strain_rates.0,
+            &mut scratch,
+        );
+    }
+}
+
+/// eps_w = sum_j eps_j w_wj / sum_j w_wj over the material neighbours j of each boundary
+/// particle w (zero without any); material particles keep theirs.
+fn extrapolate_to_walls(
+    params: &SolverParameters,
+    grid: &NeighbourGrid,
+    kinds: &[Kind],
+    positions: &[DVec2],
+    strain_rates: &mut Vec<SymmetricTensor>,
+    scratch: &mut Vec<SymmetricTensor>,
+) {
+    let kernel = params.lattice.kernel();
+    let material = &*strain_rates;
+    scratch.resize(material.len(), SymmetricTensor::default());
+    scratch
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(CHUNK)
+        .for_each(|(i, eps)| {
+            if kinds[i] == Kind::Material {
+                *eps = material[i];
+                return;
+            }
+            let (mut sum, mut weights) = (SymmetricTensor::default(), 0.0);
+            grid.for_each_candidate(i, positions[i], positions, |j, _, r2| {
+                if kinds[j] == Kind::Material {
+                    let w = kernel.weight(r2.sqrt());
+                    let e = material[j];
+                    (sum.xx, sum.xy, sum.yy) = (sum.xx + w * e.xx, sum.xy + w * e.xy, sum.yy + w * e.yy);
+                    weights += w;
+                }
+            });
+            *eps = if weights > 0.0 {
+                SymmetricTensor {
+                    xx: sum.xx / weights,
+                    xy: sum.xy / weights,
+                    yy: sum.yy / weights,
+                }
+            } else {
+                SymmetricTensor::default()
+            };
+        });
+    std::mem::swap(strain_rates, scratch);
 }
 
 /// G + G^T for a velocity gradient G with G_ab = du_a/dx_b (row a, column b).
