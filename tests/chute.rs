@@ -2,7 +2,7 @@
 //! case 1 in its clean form, physics.md "Analytical solutions"): at 24.5 deg it reaches
 //! Bagnold's steady profile, below mu_s (19 deg) it stays at rest, above mu_2 (35 deg) it
 //! keeps accelerating. The accuracy test runs at the shipped H / DL = 15 (about 2 minutes),
-//! the others at H / DL = 10 (about a minute).
+//! the others at H / DL = 10 (about a minute) or coarser.
 
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::profiles::{layer_errors, rows, uniform_layer};
@@ -57,8 +57,10 @@ fn speeds(sim: &Simulation) -> (f64, f64) {
     (mean, material.iter().cloned().fold(0.0, f64::max))
 }
 
+/// The shipped layer (H/DL = 15, the pair-sum pressure gradient) against Bagnold's profile
+/// and eq. 21, averaged over 2.5-3 s. Measured: velocity 3.3 % (relative L2), p 1.4 %,
+/// tau 3.9 %, mu within 0.011; with the Hamiltonian form tau was 6.4 % off (README, Status).
 #[test]
-#[ignore = "target not met: tau 6.4 % off eq. 21 in the upper rows (velocity 2.6 % L2, p 4.4 %, mu within 0.009 met) at the shipped H/DL = 15 (README, Status)"]
 fn layer_at_24_5_degrees_reaches_bagnolds_profile() {
     let scene = chute(24.5, 15.0, 2.5, 3.0);
     let mut sim = Simulation::new(&scene).unwrap();
