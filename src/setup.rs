@@ -175,7 +175,7 @@ fn lattice_points_near(points: &[Point], reach: f64, dl: f64) -> impl Iterator<I
 
 /// The nearest point of the polyline to `p` if `p` lies on its solid side (or on it), else
 /// `None`.
-fn solid_nearest_point(p: DVec2, v: &[DVec2], side: Side) -> Option<DVec2> {
+pub fn solid_nearest_point(p: DVec2, v: &[DVec2], side: Side) -> Option<DVec2> {
     let closed = v.len() > 2 && v[0].distance(v[v.len() - 1]) < 1e-12;
     let solid_normal = |k: usize| {
         let d = (v[k + 1] - v[k]).normalize_or_zero();

@@ -260,6 +260,14 @@ impl Simulation {
                 boundaries::periodic::wrap_periodic,
             );
         }
+        if !scene.walls.is_empty() {
+            world.insert_resource(boundaries::wall_guard::WallLines::of(scene));
+            step.add(
+                Stage::Boundaries,
+                "wall guard",
+                boundaries::wall_guard::guard_walls,
+            );
+        }
         step.add(Stage::Clock, "advance clock", time::clock::advance_clock);
         step.add(Stage::Output, "blow-up guard", output::guard::guard_blow_up);
         install_probes(scene, &params, &mut world, &mut step);

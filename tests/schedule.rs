@@ -61,6 +61,7 @@ fn optional_effects_are_scheduled_only_when_the_scene_asks() {
         "settling damping",
         "periodic wrap",
         "move gates",
+        "wall guard",
         "record frame",
     ] {
         assert!(
@@ -79,7 +80,13 @@ fn optional_effects_are_scheduled_only_when_the_scene_asks() {
                           pressure_gradient: MinimumPressure)"#,
     ))
     .unwrap();
-    for system in ["collision", "settling damping", "periodic wrap", "move gates"] {
+    for system in [
+        "collision",
+        "settling damping",
+        "periodic wrap",
+        "move gates",
+        "wall guard",
+    ] {
         assert!(
             has_system(&full, system),
             "{system} missing from {:?}",

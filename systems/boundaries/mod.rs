@@ -3,6 +3,7 @@ pub mod gates;
 pub mod outlet;
 pub mod periodic;
 pub mod wall_friction;
+pub mod wall_guard;
 
 use crate::particles::{ColumnRegistry, Kinds, WallParents};
 use bevy_ecs::prelude::*;
