@@ -100,7 +100,8 @@ fn layer_at_24_5_degrees_reaches_bagnolds_profile() {
 /// A thin layer, H/DL = 6, at 24.5 deg on walls that carry the material's extrapolated
 /// pressure and strain rate (`WallModel::ExtrapolatedShear`): the wall and ghost particles
 /// hold the bed's stress at the material's shear, so the layer shears down to the bed as
-/// Bagnold's does: measured 5.5 % (relative L2, 2.5-3 s; 3.8 % by 4.5-5 s). With the walls'
+/// Bagnold's does: measured 5.8 % (relative L2, 2.5-3 s; with the Hamiltonian pressure
+/// gradient 5.5 %, and 3.8 % by 4.5-5 s). With the walls'
 /// own strain rates (`WallModel::Extrapolated`) the ghost rows, their supports mostly at
 /// rest, see a fraction of the bed's shear, take the viscosity cap and hold the lower rows
 /// still (94 % off); with the continuity walls the layer runs 32 % fast (both at 1.5-2 s).
