@@ -25,6 +25,7 @@ pub mod simulation;
 pub mod study;
 #[path = "../systems/mod.rs"]
 pub mod systems;
+pub mod validation;
 
 pub use scene::Scene;
 pub use simulation::Simulation;

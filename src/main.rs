@@ -57,6 +57,10 @@ enum Command {
     /// Runs a scene once per value of the varied parameters and writes the table and plot of
     /// its error against the scene's `reference` versus wall time.
     Study(StudyArgs),
+    /// Runs the validation cases (scenes/validation/) against their references and writes
+    /// the report: per case, the runs against the reference, every metric against its band,
+    /// and the error against wall time.
+    Validate(ValidateArgs),
     /// Prints what a recording holds: channels, frames, time span.
     Inspect {
         /// The .mcap file.
@@ -163,6 +167,30 @@ struct StudyArgs {
 }
 
 #[derive(clap::Args)]
+struct ValidateArgs {
+    /// Cases to run (default: every case of the full run; `--list` names them).
+    cases: Vec<String>,
+    /// The coarse tier: a few minutes; the test suite runs it.
+    #[arg(long)]
+    quick: bool,
+    /// List the cases, their references and resolutions, and exit.
+    #[arg(long)]
+    list: bool,
+    /// The report's path; its images go to the folder of the same name without `.md`.
+    #[arg(long, default_value = "out/validation/report.md")]
+    report: PathBuf,
+    /// Runs at once, each on its own threads. Default: one per core.
+    #[arg(long)]
+    workers: Option<usize>,
+    /// Threads of each run.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Override a value of every case's scene, PATH=VALUE (as for `run`).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(clap::Args)]
 struct ResumeArgs {
     /// The output folder of the run (holding checkpoint.talus and recording.mcap).
     out: PathBuf,
@@ -205,6 +233,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => run(args),
         Some(Command::Resume(args)) => resume(args),
         Some(Command::Study(args)) => study(args),
+        Some(Command::Validate(args)) => validate(args),
         Some(Command::Check { scene, set }) => check(&scene, &set),
         Some(Command::Inspect { recording }) => inspect(&recording),
         Some(Command::Bench {
@@ -385,6 +414,66 @@ fn study(args: StudyArgs) -> Result<(), Failure> {
     emit(&talus::study::markdown(&scene.name, &runs));
     let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
     eprintln!("talus: study written to {}", names.join(", "));
+    Ok(())
+}
+
+fn validate(args: ValidateArgs) -> Result<(), Failure> {
+    use talus::validation::{self, Tier, report};
+    let cases = validation::select(&args.cases).map_err(Failure::Other)?;
+    let tier = if args.quick { Tier::Quick } else { Tier::Full };
+    if args.list {
+        for case in &cases {
+            let list = |r: &[f64]| r.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", ");
+            emit(&format!(
+                "{}: {} ({}); {} = quick [{}], full [{}]\n",
+                case.name,
+                case.title,
+                case.reference,
+                case.resolution,
+                list(case.quick),
+                list(case.full)
+            ));
+        }
+        return Ok(());
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let options = validation::Options {
+        overrides: args.set.clone(),
+        workers: args.workers.unwrap_or(cores / args.threads.max(1)).max(1),
+        threads: args.threads.max(1),
+    };
+    let started = Instant::now();
+    let runs = validation::run(&cases, tier, &options, &|line| {
+        eprintln!("talus validate: {line}")
+    });
+    let command: Vec<String> = std::env::args()
+        .skip(1)
+        .map(|a| if a.contains(' ') { format!("'{a}'") } else { a })
+        .collect();
+    let header = report::Header {
+        command: format!("talus {}", command.join(" ")),
+        tier,
+        wall_time: started.elapsed().as_secs_f64(),
+        workers: options.workers,
+        threads: options.threads,
+    };
+    if let Some(parent) = args.report.parent() {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| Failure::Other(format!("cannot create {}: {e}", parent.display())))?;
+    }
+    report::write(&args.report, &cases, &runs, &header).map_err(Failure::Other)?;
+    let failing = validation::failing(&runs);
+    eprintln!(
+        "talus validate: {} runs in {:.0} s; {}; report {}",
+        runs.len(),
+        header.wall_time,
+        if failing.is_empty() {
+            "every band met".to_string()
+        } else {
+            format!("{} bands not met", failing.len())
+        },
+        args.report.display()
+    );
     Ok(())
 }
 
