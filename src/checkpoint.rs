@@ -19,6 +19,7 @@ use crate::systems::boundaries::gates::Gates;
 use crate::systems::motion::viscous_solve::ViscousSolveStats;
 use crate::systems::output::bottom_pressure::BottomPressures;
 use crate::systems::output::depth_profile::DepthProfiles;
+use crate::systems::output::pressure_sensor::PressureSensors;
 use crate::systems::output::record::{OutputClock, Recording};
 use crate::systems::output::runout::Runouts;
 use crate::systems::output::surface_profile::SurfaceProfiles;
@@ -29,7 +30,7 @@ use std::io::Write as _;
 use std::path::Path;
 
 /// Raised whenever what a checkpoint holds changes; a checkpoint of another format is refused.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 const MAGIC: &[u8; 8] = b"TALUSCKP";
 /// Magic, format version and CRC.
 const HEADER_LEN: usize = MAGIC.len() + 8;
@@ -60,6 +61,7 @@ struct State {
     surfaces: Option<SurfaceProfiles>,
     bottom_pressures: Option<BottomPressures>,
     runouts: Option<Runouts>,
+    pressure_sensors: Option<PressureSensors>,
     viscous: Option<ViscousSolveStats>,
     output: Option<OutputClock>,
     recorded: Option<WrittenMessages>,
@@ -99,6 +101,7 @@ impl Checkpoint {
                 surfaces: saved(world),
                 bottom_pressures: saved(world),
                 runouts: saved(world),
+                pressure_sensors: saved(world),
                 viscous: saved(world),
                 output: saved(world),
                 recorded,
@@ -134,6 +137,7 @@ impl Checkpoint {
         restore(world, &self.state.surfaces).map_err(|e| mismatch(&e))?;
         restore(world, &self.state.bottom_pressures).map_err(|e| mismatch(&e))?;
         restore(world, &self.state.runouts).map_err(|e| mismatch(&e))?;
+        restore(world, &self.state.pressure_sensors).map_err(|e| mismatch(&e))?;
         restore(world, &self.state.viscous).map_err(|e| mismatch(&e))?;
         // A simulation is built without a recording: the output clock comes with the saved one.
         if let Some(output) = &self.state.output {

@@ -8,6 +8,7 @@ use crate::scene::{ParticleField, Point, Probe, Scene};
 use crate::simulation::Simulation;
 use crate::systems::output::SnapshotTimes;
 use crate::systems::output::bottom_pressure::{BottomPressure, MATERIAL, SHEAR, SPEED, WALL};
+use crate::systems::output::pressure_sensor::PressureSensor;
 use crate::systems::output::runout::Runout;
 use crate::systems::output::surface_profile::{SURFACE_BIN, SurfaceProfile};
 use crate::systems::output::vertical_section::{QUANTITIES, VerticalSection};
@@ -81,7 +82,7 @@ pub fn write_fields(scene: &Scene, recording: &Path, dir: &Path) -> Vec<FieldIma
 }
 
 /// Writes every probe of `sim` into `dir`: depth profiles, vertical sections, surface
-/// profiles, bottom pressures, runouts.
+/// profiles, bottom pressures, runouts, pressure sensors.
 pub fn write_all(scene: &Scene, sim: &Simulation, dir: &Path) -> Vec<ProbeFiles> {
     let dl = sim.parameters().lattice.dl;
     let mut files = Vec::new();
@@ -105,6 +106,9 @@ pub fn write_all(scene: &Scene, sim: &Simulation, dir: &Path) -> Vec<ProbeFiles>
     }
     for probe in sim.runouts() {
         add(&probe.name, write_runout(scene, probe, dir));
+    }
+    for probe in sim.pressure_sensors() {
+        add(&probe.name, write_pressure_sensor(scene, probe, dir));
     }
     files
 }
@@ -502,4 +506,51 @@ fn write_runout(scene: &Scene, probe: &Runout, dir: &Path) -> Result<Vec<PathBuf
         &panels,
     )?);
     Ok(written)
+}
+
+/// A pressure sensor's peak reading: (time (s), pressure (Pa)), the first of equal peaks;
+/// `None` before any reading.
+pub fn pressure_peak(sensor: &PressureSensor) -> Option<(f64, f64)> {
+    sensor
+        .rows
+        .iter()
+        .fold(None, |peak: Option<(f64, f64)>, r| match peak {
+            Some((_, p)) if p >= r.pressure => peak,
+            _ => Some((r.time, r.pressure)),
+        })
+}
+
+fn write_pressure_sensor(scene: &Scene, probe: &PressureSensor, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let Some((peak_time, peak)) = pressure_peak(probe) else {
+        return Err("no reading taken".into());
+    };
+    let gauge = match probe.from == probe.to {
+        true => format!("at ({}, {}) m", probe.from.x, probe.from.y),
+        false => format!(
+            "from ({}, {}) to ({}, {}) m, the mean of {} points",
+            probe.from.x,
+            probe.from.y,
+            probe.to.x,
+            probe.to.y,
+            probe.points.len()
+        ),
+    };
+    let mut out = format!(
+        "# pressure sensor {:?} of {} {gauge}: the Shepard-normalised kernel mean of the material particles' pressures (0 where none lies within r_e); peak {peak:.6e} Pa at t = {peak_time:.6} s\n",
+        probe.name, scene.name
+    );
+    out.push_str("time_s,pressure_Pa\n");
+    for row in &probe.rows {
+        let _ = writeln!(out, "{:.6},{:.6e}", row.time, row.pressure);
+    }
+    let panels = [LinePanel {
+        horizontal: "t (s)",
+        vertical: "p (Pa)",
+        series: vec![Series {
+            label: probe.name.clone(),
+            points: probe.rows.iter().map(|r| (r.time, r.pressure)).collect(),
+        }],
+    }];
+    let title = format!("{}: pressure sensor {}", scene.name, probe.name);
+    write_pair(dir, &probe.name, &out, &title, &panels)
 }

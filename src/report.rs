@@ -1,8 +1,9 @@
 //! The run's report: `report.md` in the output folder, written after the probes, listing
 //! each probe's plots and files, the runout's key numbers (runout, final height, the time
-//! the flow stops) and the `Fields` probes' images, time by time.
+//! the flow stops), the pressure sensors' peaks and the `Fields` probes' images, time by
+//! time.
 
-use crate::probes::{FieldImages, ProbeFiles, runout_summary};
+use crate::probes::{FieldImages, ProbeFiles, pressure_peak, runout_summary};
 use crate::scene::Scene;
 use crate::simulation::Simulation;
 use std::fmt::Write as _;
@@ -36,6 +37,20 @@ pub fn write(
                     "- `{}`: {}",
                     probe.name,
                     summary.describe(probe.stop_fraction)
+                );
+            }
+        }
+    }
+    let sensors = sim.pressure_sensors();
+    if !sensors.is_empty() {
+        out.push_str("\n## Pressure sensors\n\n");
+        for sensor in sensors {
+            if let Some((time, peak)) = pressure_peak(sensor) {
+                let _ = writeln!(
+                    out,
+                    "- `{}`: peak {peak:.1} Pa at t = {time:.4} s ({} readings)",
+                    sensor.name,
+                    sensor.rows.len()
                 );
             }
         }

@@ -198,6 +198,24 @@ pub enum Probe {
         #[serde(default)]
         front_depth: Option<f64>,
     },
+    /// A wall pressure gauge, a point or a segment: at t = 0 and at the first step at or after
+    /// each multiple of `every`, the Shepard-normalised kernel mean of the material particles'
+    /// pressures, p(x) = sum_j w(|x - r_j|) p_j / sum_j w(|x - r_j|) (w with the scene's r_e;
+    /// 0 where no material particle lies within r_e), averaged over the sensor's points: the
+    /// point of a point gauge, else the midpoints of ceil(length / (DL / 2)) equal
+    /// sub-segments (TrixiParticles.jl's dam-break sensors). Written as `<name>.csv` and
+    /// `<name>.png`; the report gives the peak.
+    PressureSensor {
+        /// File stem of the probe's outputs.
+        name: String,
+        /// One end of the sensor segment (m), inside the domain.
+        from: Point,
+        /// The other end (m), inside the domain; equal to `from` for a point gauge.
+        to: Point,
+        /// Time between readings (s). Default: 0.01.
+        #[serde(default = "defaults::output_interval")]
+        every: f64,
+    },
     /// Images of the particles coloured by a field at given times, drawn after the run from
     /// the recording, which gets a frame at each of the times (the adaptive step lands on
     /// them): one PNG per time and field, `<name>_<field>_<k>.png` (k the time's index), with
@@ -251,6 +269,7 @@ impl Probe {
             | Probe::SurfaceProfile { name, .. }
             | Probe::BottomPressure { name, .. }
             | Probe::Runout { name, .. }
+            | Probe::PressureSensor { name, .. }
             | Probe::Fields { name, .. } => name,
         }
     }
@@ -1503,6 +1522,21 @@ impl Scene {
                     {
                         return fail(&field("front_depth"), format!("must be > 0 m, got {depth}"));
                     }
+                }
+                Probe::PressureSensor { from, to, every, .. } => {
+                    for (end, at) in [("from", from), ("to", to)] {
+                        let inside = at.0.is_finite()
+                            && at.1.is_finite()
+                            && (min.0..=max.0).contains(&at.0)
+                            && (min.1..=max.1).contains(&at.1);
+                        if !inside {
+                            return fail(
+                                &field(end),
+                                format!("must be a finite point inside the domain, got {at:?}"),
+                            );
+                        }
+                    }
+                    check_every(*every)?;
                 }
                 Probe::Fields {
                     times, fields, view, ..

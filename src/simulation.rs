@@ -14,6 +14,7 @@ use crate::schedule::{Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
 use crate::systems::output::bottom_pressure::{self, BottomPressure, BottomPressures};
 use crate::systems::output::depth_profile::{DepthProfileSamples, DepthProfiles};
+use crate::systems::output::pressure_sensor::{self, PressureSensor, PressureSensors};
 use crate::systems::output::runout::{self, Runout, Runouts};
 use crate::systems::output::surface_profile::{self, SurfaceProfile, SurfaceProfiles};
 use crate::systems::output::vertical_section::{self, VerticalSection, VerticalSections};
@@ -318,6 +319,9 @@ impl Simulation {
             if world.contains_resource::<Runouts>() {
                 world.run_system_once(runout::sample_runouts)?;
             }
+            if world.contains_resource::<PressureSensors>() {
+                world.run_system_once(pressure_sensor::sample_pressure_sensors)?;
+            }
             Ok(())
         };
         initial(world).expect("probe systems have their resources");
@@ -499,6 +503,11 @@ impl Simulation {
         self.probes(|p: &Runouts| &p.0)
     }
 
+    /// The pressure sensors' readings (empty without such probes).
+    pub fn pressure_sensors(&self) -> &[PressureSensor] {
+        self.probes(|p: &PressureSensors| &p.0)
+    }
+
     /// The probes held by resource `R`, if the scene has it.
     fn probes<R: Resource, T>(&self, probes: impl Fn(&R) -> &Vec<T>) -> &[T] {
         self.world
@@ -517,8 +526,14 @@ impl Simulation {
 /// Inserts the resources of the scene's probes, each kind only if the scene declares one,
 /// and schedules their systems in the output stage.
 fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, step: &mut StepSchedule) {
-    let (mut depth, mut sections, mut surfaces, mut bottoms, mut runouts) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut depth, mut sections, mut surfaces, mut bottoms, mut runouts, mut sensors) = (
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
     let (bottom, top, dl) = (params.domain_min.y, params.domain_max.y, params.lattice.dl);
     for probe in &scene.probes {
         match probe {
@@ -560,6 +575,18 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
                 scene.end_time,
                 params,
             )),
+            Probe::PressureSensor {
+                name,
+                from,
+                to,
+                every,
+            } => sensors.push(PressureSensor::new(
+                name,
+                (DVec2::from(*from), DVec2::from(*to)),
+                *every,
+                scene.end_time,
+                dl,
+            )),
             // Drawn after the run from the recording's frames: nothing to sample.
             Probe::Fields { .. } => {}
         }
@@ -599,5 +626,13 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
     if !runouts.is_empty() {
         world.insert_resource(Runouts(runouts));
         step.add(Stage::Output, "runouts", runout::sample_runouts);
+    }
+    if !sensors.is_empty() {
+        world.insert_resource(PressureSensors(sensors));
+        step.add(
+            Stage::Output,
+            "pressure sensors",
+            pressure_sensor::sample_pressure_sensors,
+        );
     }
 }

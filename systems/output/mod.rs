@@ -2,6 +2,7 @@
 pub mod bottom_pressure;
 pub mod depth_profile;
 pub mod guard;
+pub mod pressure_sensor;
 pub mod record;
 pub mod runout;
 pub mod surface_profile;
