@@ -60,7 +60,8 @@ const GRANULAR: &str = r#"Scene(
     probes: [DepthProfile(name: "bed", station: 0.04, half_width: 0.02, start: 0.0, end: 1.0, every: 0.005)],
 )"#;
 
-/// Water with the continuity density, collapsing in a tank.
+/// Water with the continuity density, collapsing in a tank, with a pressure sensor on its
+/// back wall reading every 0.001 s.
 const WATER: &str = r#"Scene(
     name: "allocations_water",
     domain: Domain(min: (0.0, 0.0), max: (0.4, 0.3)),
@@ -70,6 +71,7 @@ const WATER: &str = r#"Scene(
     walls: [Tank(min: (0.0, 0.0), max: (0.4, 0.3), open_top: true)],
     solver: Solver(sound_speed: FromMaxSpeed(1.7), reorder_every: 10, density: Continuity(diffusion: 0.1)),
     end_time: 1.0,
+    probes: [PressureSensor(name: "wall", from: (0.0, 0.01), to: (0.0, 0.05), every: 0.001)],
 )"#;
 
 /// What the counted steps did.

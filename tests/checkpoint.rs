@@ -75,6 +75,12 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
         }
         bits.extend(probe.surface.iter().map(|h| h.to_bits()));
     }
+    for sensor in sim.pressure_sensors() {
+        bits.push(sensor.rows.len() as u64);
+        for r in &sensor.rows {
+            bits.extend([r.time, r.pressure].map(f64::to_bits));
+        }
+    }
     bits
 }
 

@@ -373,6 +373,13 @@ const CASES: &[Case] = &[
         fragments: &["must lie inside the domain, got -1"],
     },
     Case {
+        file: "pressure_sensor_outside.ron",
+        code: 2,
+        at: Some((13, 60)),
+        field: Some("probes[0].to"),
+        fragments: &["must be a finite point inside the domain, got (0.25, 0.05)"],
+    },
+    Case {
         file: "runout_every_zero.ron",
         code: 2,
         at: Some((13, 36)),
