@@ -180,12 +180,12 @@ impl Profile {
         }
     }
 
-    /// (x, h) points, for plots.
+    /// (x, h) points, for plots: up to the first bin past the last that holds material.
     pub fn points(&self) -> Vec<(f64, f64)> {
-        self.centres
-            .iter()
-            .copied()
+        let end = self.heights.iter().rposition(|&h| h > 0.0).map_or(0, |k| k + 2);
+        (self.centres.iter().copied())
             .zip(self.heights.iter().copied())
+            .take(end)
             .collect()
     }
 }

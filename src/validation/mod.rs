@@ -209,14 +209,28 @@ pub fn root() -> PathBuf {
     }
 }
 
-/// A prepared run: its case, scene, reference data and estimated cost.
+/// A prepared run: its case, scene, reference data, simulation and estimated cost.
 struct Job {
     index: usize,
     case: &'static Case,
     resolution: f64,
     scene: Scene,
     data: Option<Table>,
+    sim: Simulation,
     cost: f64,
+}
+
+/// About how long a run takes, in particle-steps: its particles times the steps of its
+/// initial time step (the acoustic limit, or a fixed step), a mu(I) step counted thrice.
+fn cost(scene: &Scene, sim: &Simulation) -> f64 {
+    let (m, w, g) = sim.particle_counts();
+    let params = sim.parameters();
+    let dt = match scene.solver.time_step {
+        crate::scene::TimeStep::Fixed(dt) => dt,
+        crate::scene::TimeStep::Adaptive => params.courant * params.lattice.dl / params.sound_speed,
+    };
+    let granular = matches!(scene.material.rheology, crate::scene::Rheology::MuI { .. });
+    (m + w + g) as f64 * scene.end_time / dt * if granular { 3.0 } else { 1.0 }
 }
 
 /// The scene of `case` at `resolution`, with the overrides and the case's changes, and its
@@ -268,21 +282,21 @@ pub fn run(
                 threads: options.threads,
                 measured: Err(message),
             };
-            match prepare(case, resolution, &options.overrides) {
-                Ok((scene, data)) => {
-                    // Particles times steps, roughly: the lattice's cells over its spacing
-                    // cubed stands in for both.
-                    let cost = scene.end_time / scene.particle_spacing.powi(3);
-                    jobs.push(Job {
-                        index,
-                        case,
-                        resolution,
-                        scene,
-                        data,
-                        cost,
-                    });
-                }
-                Err(e) => runs[index] = Some(failed(e)),
+            let prepared = prepare(case, resolution, &options.overrides).and_then(|(scene, data)| {
+                let sim = Simulation::new(&scene).map_err(|e| format!("{}: {}", e.field, e.message))?;
+                Ok((scene, data, sim))
+            });
+            match prepared {
+                Ok((scene, data, sim)) => jobs.push(Job {
+                    index,
+                    case,
+                    resolution,
+                    cost: cost(&scene, &sim),
+                    scene,
+                    data,
+                    sim,
+                }),
+                Err(e) => runs[index] = Some(failed(format!("{}: {e}", case.name))),
             }
         }
     }
@@ -320,6 +334,8 @@ fn run_job(job: Job, threads: usize, progress: &(dyn Fn(&str) + Sync)) -> Run {
         resolution,
         scene,
         data,
+        mut sim,
+        cost,
         ..
     } = job;
     let label = format!("{} at {} = {resolution}", case.name, case.resolution);
@@ -333,17 +349,10 @@ fn run_job(job: Job, threads: usize, progress: &(dyn Fn(&str) + Sync)) -> Run {
         threads,
         measured: Err(String::new()),
     };
-    let mut sim = match Simulation::new(&scene) {
-        Ok(sim) => sim,
-        Err(e) => {
-            run.measured = Err(format!("{label}: {}: {}", e.field, e.message));
-            return run;
-        }
-    };
     run.particles = sim.particle_counts();
     let (m, w, g) = run.particles;
     progress(&format!(
-        "{label}: {} particles ({m} material) to t = {} s",
+        "{label}: {} particles ({m} material) to t = {} s, about {cost:.1e} particle-steps",
         m + w + g,
         scene.end_time
     ));

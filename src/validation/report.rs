@@ -31,6 +31,13 @@ pub fn write(
 ) -> Result<Vec<PathBuf>, String> {
     let images = path.with_extension("");
     std::fs::create_dir_all(&images).map_err(|e| format!("cannot create {}: {e}", images.display()))?;
+    // Images of an earlier report of other cases would linger beside this one's.
+    for entry in std::fs::read_dir(&images).map_err(|e| format!("cannot read {}: {e}", images.display()))? {
+        let path = entry.map_err(|e| e.to_string())?.path();
+        if path.extension().is_some_and(|e| e == "png") {
+            std::fs::remove_file(&path).map_err(|e| format!("cannot remove {}: {e}", path.display()))?;
+        }
+    }
     let folder = images
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
