@@ -328,6 +328,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             out,
             checkpoint_every,
             profile: args.profile,
+            reference_dir: path.parent().unwrap_or(Path::new(".")).to_path_buf(),
         },
     )
 }
@@ -379,6 +380,7 @@ fn resume(args: ResumeArgs) -> Result<(), Failure> {
         &RunPlan {
             scene,
             resolved,
+            reference_dir: out.clone(),
             out,
             checkpoint_every,
             profile: args.profile,
@@ -508,6 +510,9 @@ struct RunPlan {
     out: PathBuf,
     checkpoint_every: Option<f64>,
     profile: bool,
+    /// The folder a reference's data file is named from: the scene file's (the output folder
+    /// on resume, where scene.ron is).
+    reference_dir: PathBuf,
 }
 
 /// Steps `sim` to the scene's end time with a progress bar, checkpoints and Ctrl-C handling,
@@ -657,7 +662,15 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
             Err(e) => eprintln!("talus: fields {}: {e}", probe.name),
         }
     }
-    match talus::report::write(scene, sim, &files, &fields, out) {
+    let surge = talus::probes::write_surge_front(scene, sim, &plan.reference_dir, out);
+    match &surge {
+        Some(talus::probes::ProbeFiles { name, written: Ok(_) }) => {
+            eprintln!("talus: surge front: {name} in {}", out.display())
+        }
+        Some(talus::probes::ProbeFiles { written: Err(e), .. }) => eprintln!("talus: surge front: {e}"),
+        None => {}
+    }
+    match talus::report::write(scene, sim, &files, &fields, surge.as_ref(), out) {
         Ok(path) => eprintln!("talus: report {}", path.display()),
         Err(e) => eprintln!("talus: report: {e}"),
     }

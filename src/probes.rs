@@ -4,7 +4,7 @@
 
 use crate::export;
 use crate::plot::{LinePanel, Series, line_panels};
-use crate::scene::{ParticleField, Point, Probe, Scene};
+use crate::scene::{ParticleField, Point, Probe, Reference, Scene};
 use crate::simulation::Simulation;
 use crate::systems::output::SnapshotTimes;
 use crate::systems::output::bottom_pressure::{BottomPressure, MATERIAL, SHEAR, SPEED, WALL};
@@ -553,4 +553,73 @@ fn write_pressure_sensor(scene: &Scene, probe: &PressureSensor, dir: &Path) -> R
     }];
     let title = format!("{}: pressure sensor {}", scene.name, probe.name);
     write_pair(dir, &probe.name, &out, &title, &panels)
+}
+
+/// The surge-front plot of a scene with a `SurgeFront` reference and a `Runout` probe: the
+/// run's front Z = (x_front - origin) / L against T = t sqrt(2 g / L) (x_front from the first
+/// runout probe's right front, L the reference's column width) beside the reference's points,
+/// read from its `data` file relative to `reference_dir` (the scene file's folder), as
+/// `<runout>_surge_front.csv` and `.png`. `None` where the scene has no such pair.
+pub fn write_surge_front(
+    scene: &Scene,
+    sim: &Simulation,
+    reference_dir: &Path,
+    dir: &Path,
+) -> Option<ProbeFiles> {
+    let Some(Reference::SurgeFront {
+        data,
+        column_width,
+        origin,
+        ..
+    }) = &scene.reference
+    else {
+        return None;
+    };
+    let probe = sim.runouts().first()?;
+    let stem = format!("{}_surge_front", probe.name);
+    let draw = || -> Result<Vec<PathBuf>, String> {
+        let path = reference_dir.join(data);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| format!("cannot read the reference {}: {e}", path.display()))?;
+        let measured =
+            crate::reference::surge_front_points(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let time_scale = (2.0 * scene.gravity.magnitude / column_width).sqrt();
+        let run: Vec<(f64, f64)> = probe
+            .rows
+            .iter()
+            .map(|r| {
+                (
+                    r.time * time_scale,
+                    (probe.origin + r.right - origin) / column_width,
+                )
+            })
+            .collect();
+        let mut out = format!(
+            "# surge front of {} (runout probe {:?}): Z = (x_front - {origin}) / L against T = t sqrt(2 g / L), L = {column_width} m, x_front the extreme material particle + DL / 2; the reference's points are in {data}\nT,Z\n",
+            scene.name, probe.name
+        );
+        for (t, z) in &run {
+            let _ = writeln!(out, "{t:.6},{z:.6}");
+        }
+        let panels = [LinePanel {
+            horizontal: "T = t sqrt(2 g / L)",
+            vertical: "Z = x_front / L",
+            series: vec![
+                Series {
+                    label: "this run".into(),
+                    points: run,
+                },
+                Series {
+                    label: format!("measured ({data})"),
+                    points: measured,
+                },
+            ],
+        }];
+        let title = format!("{}: surge front", scene.name);
+        write_pair(dir, &stem, &out, &title, &panels)
+    };
+    Some(ProbeFiles {
+        name: stem.clone(),
+        written: draw(),
+    })
 }

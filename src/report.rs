@@ -1,21 +1,23 @@
 //! The run's report: `report.md` in the output folder, written after the probes, listing
 //! each probe's plots and files, the runout's key numbers (runout, final height, the time
-//! the flow stops), the pressure sensors' peaks and the `Fields` probes' images, time by
-//! time.
+//! the flow stops), the surge front beside a `SurgeFront` reference, the pressure sensors'
+//! peaks and the `Fields` probes' images, time by time.
 
 use crate::probes::{FieldImages, ProbeFiles, pressure_peak, runout_summary};
-use crate::scene::Scene;
+use crate::scene::{Reference, Scene};
 use crate::simulation::Simulation;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Writes `<dir>/report.md` for a run of `scene` that ended with `sim`, whose probes wrote
-/// `files` and whose `Fields` probes drew `fields`; returns its path.
+/// `files`, whose `Fields` probes drew `fields` and whose surge front was drawn beside the
+/// scene's reference in `surge` (`crate::probes::write_surge_front`); returns its path.
 pub fn write(
     scene: &Scene,
     sim: &Simulation,
     files: &[ProbeFiles],
     fields: &[FieldImages],
+    surge: Option<&ProbeFiles>,
     dir: &Path,
 ) -> Result<PathBuf, String> {
     let (material, wall, ghost) = sim.particle_counts();
@@ -38,6 +40,35 @@ pub fn write(
                     probe.name,
                     summary.describe(probe.stop_fraction)
                 );
+            }
+        }
+    }
+    if let (
+        Some(surge),
+        Some(Reference::SurgeFront {
+            data, column_width, ..
+        }),
+    ) = (surge, &scene.reference)
+    {
+        out.push_str("\n## Surge front\n\n");
+        match &surge.written {
+            Ok(paths) => {
+                let runout = sim.runouts().first().map_or("", |r| r.name.as_str());
+                let _ = writeln!(
+                    out,
+                    "The run's surge front Z = x_front / L (the extreme material particle + DL / 2, from the runout probe `{runout}`) against T = t sqrt(2 g / L), L = {column_width} m, beside the reference's measured points (`{data}`). Martin & Moyce's (1952) column was released by a gate that takes time to clear, while this run's column collapses from t = 0: the raw curve runs ahead of theirs. Nothing is shifted or fitted.\n"
+                );
+                for path in paths {
+                    let name = file_name(path);
+                    match name.ends_with(".png") {
+                        true => writeln!(out, "![surge front against the reference]({name})\n"),
+                        false => writeln!(out, "- data: [`{name}`]({name})\n"),
+                    }
+                    .ok();
+                }
+            }
+            Err(e) => {
+                let _ = writeln!(out, "not drawn: {e}");
             }
         }
     }

@@ -26,10 +26,11 @@ fn vary_lists_split_at_top_level_commas() {
 #[test]
 fn a_dam_break_study_measures_each_run_against_martin_and_moyce() {
     let path = Path::new("scenes/dam_break_water.ron");
-    // To the first measured point only (T = 0.832, t = 0.072 s), at L/DL = 10 and 12.5.
+    // To the first measured point only (T = 0.832, t = 0.072 s), at L/DL = 10 and 12.5,
+    // without the scene's probes (its images' times lie past that end).
     let scene = Scene::load(path)
         .unwrap()
-        .with_overrides(&["end_time=0.075".into()])
+        .with_overrides(&["end_time=0.075".into(), "probes=[]".into()])
         .unwrap();
     let vary = [Variation::parse("particle_spacing=0.0146,0.01168").unwrap()];
     let mut heard = Vec::new();
