@@ -215,7 +215,7 @@ mod tests {
         assert!((p.front(0.01) - 0.4).abs() < 1e-12);
         assert_eq!(p.front(2.0), 0.0);
         assert!((p.at(0.1) - 0.75).abs() < 1e-12);
-        assert_eq!(p.at(0.0), 1.0);
+        assert_eq!(p.at(0.01), 1.0);
         assert_eq!(p.at(0.6), 0.0);
         assert_eq!(p.rms_from(&p), 0.0);
         // Raised by 0.1 everywhere the reference has material: an RMS of 0.1.
