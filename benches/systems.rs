@@ -333,7 +333,10 @@ fn viscous_solve(bencher: Bencher, particles: usize, iterations: u32) {
             max_iterations: iterations,
         };
         viscous_solve::store_rows(&operator, &kinds, &mut scratch);
-        let (taken, _) = viscous_solve::solve(c, &kinds, &mut accelerations, &mut scratch, &solver);
+        let interrupt = talus::interrupt::Interrupt::new();
+        let (taken, _) =
+            viscous_solve::solve(c, &kinds, &mut accelerations, &mut scratch, &solver, &interrupt)
+                .expect("not interrupted");
         assert_eq!(taken, iterations);
     };
     bench_system(bencher, particles, prepare, solve);

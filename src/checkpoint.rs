@@ -68,7 +68,8 @@ struct State {
 }
 
 impl Checkpoint {
-    /// Saves the state of `sim` after its last step. The recording, if any, is flushed first,
+    /// Saves the state of `sim` after its last step (refused after a step abandoned on a stop
+    /// request: `Simulation::abandoned_step`). The recording, if any, is flushed first,
     /// so that every message the checkpoint counts is in the file even if the process is
     /// killed right after.
     pub fn capture(
@@ -77,6 +78,11 @@ impl Checkpoint {
         end_time: f64,
         checkpoint_every: Option<f64>,
     ) -> Result<Checkpoint, String> {
+        if let Some(t) = sim.abandoned_step() {
+            return Err(format!(
+                "no checkpoint of a half step: the step from t = {t} s was abandoned on a stop request"
+            ));
+        }
         let world = &mut sim.world;
         let recorded = match world.get_resource_mut::<Recording>() {
             Some(mut recording) => {

@@ -9,6 +9,7 @@ pub mod bench;
 pub mod checkpoint;
 pub mod export;
 pub mod grid;
+pub mod interrupt;
 pub mod kernel;
 pub mod parameters;
 pub mod particles;

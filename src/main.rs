@@ -6,7 +6,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use talus::checkpoint::Checkpoint;
 use talus::export;
@@ -23,9 +22,6 @@ const RECORDING_FILE: &str = "recording.mcap";
 const CHECKPOINT_FILE: &str = "checkpoint.talus";
 /// Present while a run is not complete (running, interrupted, killed or stopped), with why.
 const INCOMPLETE_FILE: &str = "INCOMPLETE";
-
-/// Set by Ctrl-C or SIGTERM: the run ends after the current step.
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 #[derive(Parser)]
 #[command(
@@ -134,7 +130,8 @@ struct RunArgs {
     /// End with a table of where the time went, system by system.
     #[arg(long)]
     profile: bool,
-    /// Write OUT/checkpoint.talus every T seconds of simulated time (Ctrl-C writes one too).
+    /// Write OUT/checkpoint.talus every T seconds of simulated time (Ctrl-C writes one too,
+    /// unless it abandons a long step).
     #[arg(long, value_name = "T")]
     checkpoint_every: Option<f64>,
     /// Override a scene value, e.g. `--set particle_spacing=0.002 --set
@@ -216,7 +213,7 @@ enum Failure {
     Other(String),
     /// A system stopped the run, e.g. the blow-up guard (exit 3).
     Halted(String),
-    /// Ctrl-C or SIGTERM, after a checkpoint (exit 130).
+    /// Ctrl-C or SIGTERM (exit 130).
     Interrupted(String),
 }
 
@@ -529,9 +526,12 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
             std::process::id()
         ),
     )?;
-    // The first Ctrl-C ends the run cleanly after the current step; a second one at once.
-    ctrlc::set_handler(|| {
-        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+    // The first Ctrl-C or SIGTERM stops the run within about a second: the step under way
+    // ends if it can within half a second and is abandoned otherwise (`talus::interrupt`).
+    // A second one exits at once.
+    let interrupt = sim.interrupt();
+    ctrlc::set_handler(move || {
+        if interrupt.request() {
             std::process::exit(130);
         }
     })
@@ -560,34 +560,36 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
             .and_then(|checkpoint| checkpoint.write(&checkpoint_path))
             .map_err(Failure::Other)
     };
-    let (first_step, started) = (sim.clock().step, Instant::now());
+    let started = Instant::now();
     let mut last_draw = Instant::now();
     // Without a terminal (a batch job, a log file) the bar is hidden: a line at every tenth
     // of the remaining span tells the log how far the run is instead.
     let (start_time, tenth) = (sim.time(), 0.1 * (scene.end_time - sim.time()));
     let mut next_line = 1;
     let mut outcome = Ok(());
+    let (interrupt, mut steps) = (sim.interrupt(), 0_u64);
     while sim.time() < scene.end_time * (1.0 - 1e-12) {
         if let Err(reason) = sim.step() {
-            outcome = Err(Failure::Halted(format!(
-                "the run stopped at t = {:.4} s: {reason}",
-                sim.time()
-            )));
-            sim.record_final_frame();
+            if interrupt.requested() {
+                outcome = Err(Failure::Interrupted(interrupted(
+                    sim,
+                    saved_at,
+                    &checkpoint_path,
+                    out,
+                    &save,
+                )?));
+            } else {
+                outcome = Err(Failure::Halted(format!(
+                    "the run stopped at t = {:.4} s: {reason}",
+                    sim.time()
+                )));
+                sim.record_final_frame();
+            }
             break;
         }
+        steps += 1;
         for warning in sim.take_warnings() {
             bar.println(warning);
-        }
-        if INTERRUPTED.load(Ordering::SeqCst) {
-            save(sim)?;
-            outcome = Err(Failure::Interrupted(format!(
-                "interrupted at t = {:.6} s; the checkpoint {} continues it: talus resume {}",
-                sim.time(),
-                checkpoint_path.display(),
-                out.display()
-            )));
-            break;
         }
         if let (Some(at), Some(every)) = (checkpoint_at, plan.checkpoint_every)
             && sim.time() >= at * (1.0 - 1e-12)
@@ -611,7 +613,7 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
         }
         if last_draw.elapsed() > Duration::from_millis(100) {
             last_draw = Instant::now();
-            let steps_per_second = (sim.clock().step - first_step) as f64 / started.elapsed().as_secs_f64();
+            let steps_per_second = steps as f64 / started.elapsed().as_secs_f64();
             bar.set_position((sim.time() * 1e3) as u64);
             bar.set_message(format!(
                 "{:.4} / {} s, dt {:.2e} s, {steps_per_second:.0} steps/s",
@@ -629,14 +631,24 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
     sim.finish_recording()
         .map_err(|e| Failure::Other(e.to_string()))?;
     let wall_time = started.elapsed().as_secs_f64();
-    let steps = sim.clock().step - first_step;
+    // An abandoned step is not one of the run's.
+    let reached = sim.abandoned_step().unwrap_or(sim.time());
     let particles = material + wall + ghost;
     eprintln!(
-        "talus: {steps} steps to t = {:.4} s in {wall_time:.1} s ({:.2e} particle-steps/s); recording {}",
-        sim.time(),
+        "talus: {steps} steps to t = {reached:.4} s in {wall_time:.1} s ({:.2e} particle-steps/s); recording {}",
         steps as f64 * particles as f64 / wall_time.max(1e-9),
         out.join(RECORDING_FILE).display()
     );
+    if let Err(Failure::Interrupted(reason)) = &outcome {
+        // The probes' files and the report are left to the run that finishes this one
+        // (`talus resume`): drawn from a long recording, they take far longer than the
+        // second in which a stop request ends a run.
+        if plan.profile {
+            emit(&profile_table(sim));
+        }
+        write_file(&incomplete, &format!("{reason}\n"))?;
+        return outcome;
+    }
     let files = talus::probes::write_all(scene, sim, out);
     for probe in &files {
         match &probe.written {
@@ -680,12 +692,46 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
     match &outcome {
         Ok(()) => std::fs::remove_file(&incomplete)
             .map_err(|e| Failure::Other(format!("cannot remove {}: {e}", incomplete.display())))?,
-        Err(Failure::Halted(reason) | Failure::Interrupted(reason)) => {
-            write_file(&incomplete, &format!("{reason}\n"))?
-        }
+        Err(Failure::Halted(reason)) => write_file(&incomplete, &format!("{reason}\n"))?,
         Err(_) => {}
     }
     outcome
+}
+
+/// Ends a run stopped on request: a checkpoint of the last complete step, unless the step
+/// under way was abandoned (its half-updated state is not saved, and the last checkpoint
+/// written stays the one to resume from). Returns what INCOMPLETE says.
+fn interrupted(
+    sim: &mut Simulation,
+    saved_at: Option<f64>,
+    checkpoint_path: &Path,
+    out: &Path,
+    save: &dyn Fn(&mut Simulation) -> Result<(), Failure>,
+) -> Result<String, Failure> {
+    let Some(t) = sim.abandoned_step() else {
+        if saved_at != Some(sim.time()) {
+            save(sim)?;
+        }
+        return Ok(format!(
+            "interrupted at t = {:.6} s; the checkpoint {} continues it: talus resume {}",
+            sim.time(),
+            checkpoint_path.display(),
+            out.display()
+        ));
+    };
+    let resume = if checkpoint_path.exists() {
+        let when = saved_at.map_or(String::new(), |at| format!(" (t = {at:.6} s)"));
+        format!(
+            "the last checkpoint, {}{when}, continues it: talus resume {}",
+            checkpoint_path.display(),
+            out.display()
+        )
+    } else {
+        "no checkpoint was written (--checkpoint-every T writes them)".to_string()
+    };
+    Ok(format!(
+        "interrupted at t = {t:.6} s, in a step abandoned half way (not saved); {resume}"
+    ))
 }
 
 fn bench(particles: usize, threads: Option<usize>, steps: usize) -> Result<(), Failure> {

@@ -16,7 +16,8 @@
 //! 12. `Output`       blow-up guard; frames and scalars at output times
 //!
 //! Every system is followed by a lap of the [`StageTimings`] clock (one `Instant::now` a
-//! system a step), so every run knows where its time went (`talus run --profile`).
+//! system a step), so every run knows where its time went (`talus run --profile`). Every
+//! stage runs only while no stop is requested (`interrupt.rs`): one check a stage a step.
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{ScheduleConfigs, SingleThreadedExecutor};
@@ -109,6 +110,9 @@ impl Default for StepSchedule {
             )
                 .chain(),
         );
+        for stage in ORDER {
+            schedule.configure_sets(stage.run_if(crate::interrupt::proceed));
+        }
         let mut step = Self {
             schedule,
             systems: Vec::new(),

@@ -2,6 +2,7 @@
 //! schedule built from the scene (see `schedule.rs` for the stage list).
 
 use crate::grid::{NeighbourGrid, PairSumBuffer};
+use crate::interrupt::Interrupt;
 use crate::parameters::{Halt, SimClock, SolverParameters, Warnings};
 use crate::particles::{
     Accelerations, Column, ColumnRegistry, ContinuityDensities, ContinuityPositions, FreeSurface,
@@ -50,6 +51,9 @@ pub struct Simulation {
     /// Times (s), ascending, at which a recording gets a frame besides its interval's: the
     /// `Fields` probes', whose images are drawn from these frames.
     probe_frame_times: Vec<f64>,
+    /// The time at which the step that a stop request abandoned began (`interrupt.rs`): the
+    /// state is half updated from then on, and is neither stepped, recorded nor saved again.
+    abandoned_at: Option<f64>,
 }
 
 impl Simulation {
@@ -111,6 +115,7 @@ impl Simulation {
         world.insert_resource(Warnings(scene.suspect_values(params.sound_speed)));
         world.insert_resource(StageTimings::default());
         world.insert_resource(Halt::default());
+        world.insert_resource(Interrupt::new());
 
         step.add(
             Stage::Neighbours,
@@ -290,6 +295,7 @@ impl Simulation {
             world,
             step,
             probe_frame_times,
+            abandoned_at: None,
         };
         sim.evaluate_initial_state();
         Ok(sim)
@@ -381,6 +387,9 @@ impl Simulation {
     /// Records the current state unless a frame of this time is already written: the last
     /// frame of a run that stopped early. Does nothing without a recording.
     pub fn record_final_frame(&mut self) {
+        if self.abandoned_at.is_some() {
+            return;
+        }
         let time = self.time();
         let recording = self.world.contains_resource::<record::Recording>();
         if let Some(mut output) = self.world.get_resource_mut::<record::OutputClock>()
@@ -394,12 +403,25 @@ impl Simulation {
         }
     }
 
-    /// Takes one time step; returns why the run must stop, if a system said so.
+    /// Takes one time step; returns why the run must stop, if a system said so, or if a stop
+    /// was requested ([`Simulation::interrupt`]): before the step (which is then not taken), or
+    /// during it, when the step is abandoned ([`Simulation::abandoned_step`]).
     pub fn step(&mut self) -> Result<(), String> {
+        if let Some(t) = self.abandoned_at {
+            return Err(format!("interrupted: the step from t = {t} s was abandoned"));
+        }
+        if self.world.resource::<Interrupt>().requested() {
+            return Err("interrupted".into());
+        }
+        let start = self.time();
         self.step.schedule.run(&mut self.world);
         // A `resource_scope` (the reorders' columns) sends a removal message that, uncleared,
         // queues up for ever: the queue grew (and allocated) at every doubling.
         self.world.clear_trackers();
+        if self.world.resource::<Interrupt>().take_abandoned() {
+            self.abandoned_at = Some(start);
+            return Err(format!("interrupted: the step from t = {start} s was abandoned"));
+        }
         match self.world.resource_mut::<Halt>().0.take() {
             Some(reason) => Err(reason),
             None => Ok(()),
@@ -414,6 +436,20 @@ impl Simulation {
             self.step()?;
         }
         Ok(())
+    }
+
+    /// A handle on this simulation's stop request: [`Interrupt::request`] (from any thread,
+    /// e.g. a signal handler's) lets the step under way end if it can within half a second
+    /// and abandons it otherwise, within a CG iteration or a stage; no further step is taken
+    /// (`interrupt.rs`).
+    pub fn interrupt(&self) -> Interrupt {
+        self.world.resource::<Interrupt>().clone()
+    }
+
+    /// The time at which the step abandoned on a stop request began, if one was: the state
+    /// since is half updated, not recorded, and refused by checkpoints.
+    pub fn abandoned_step(&self) -> Option<f64> {
+        self.abandoned_at
     }
 
     /// Simulated time (s).

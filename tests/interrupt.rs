@@ -1,7 +1,8 @@
 //! A run stopped by Ctrl-C or killed outright loses nothing: Ctrl-C (SIGINT) ends it after the
 //! current step with a checkpoint and a closed recording (exit 130); after `kill -9` the
 //! recording reads up to its last complete chunk; and `talus resume` finishes either run with
-//! a recording identical, frame for frame, to that of a run never stopped.
+//! a recording identical, frame for frame, to that of a run never stopped. SIGTERM ends a run
+//! within a second or two even in a step that does not end (a CG solve that never converges).
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output};
@@ -159,4 +160,89 @@ fn a_killed_run_keeps_its_recording_and_resumes_from_its_last_checkpoint() {
         frames(&out) == reference,
         "the resumed recording differs from the uninterrupted one"
     );
+}
+
+/// Waits until the run has written its INCOMPLETE file: it is stepping, and its signal handler
+/// is installed.
+fn wait_for_start(run: &mut Child, out: &Path) {
+    let started = Instant::now();
+    while !out.join("INCOMPLETE").exists() {
+        assert!(
+            run.try_wait().unwrap().is_none(),
+            "the run ended before it started"
+        );
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "not started after 120 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Waits at most `limit` for the run to end; kills it if it has not (and returns `None`).
+fn wait_at_most(run: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
+    let since = Instant::now();
+    while since.elapsed() < limit {
+        if let Some(status) = run.try_wait().unwrap() {
+            return Some(status);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let _ = run.kill();
+    run.wait().unwrap();
+    None
+}
+
+#[test]
+fn sigterm_ends_a_run_inside_a_solve_that_never_converges() {
+    let out = scratch("sigterm");
+    // A tolerance that round-off never reaches and no limit on the iterations: once the
+    // material moves (a few dozen steps at rest solve exactly), a CG solve goes on for ever.
+    let mut run = talus()
+        .args([
+            "run",
+            SCENE,
+            "--checkpoint-every",
+            "0.01",
+            "--set",
+            "solver.viscous_term.tolerance=1e-300",
+            "--set",
+            "solver.viscous_term.max_iterations=4294967295",
+            "--out",
+        ])
+        .arg(&out)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("the binary starts");
+    wait_for_start(&mut run, &out);
+    std::thread::sleep(Duration::from_secs(1));
+    signal(&run, "-TERM");
+    let sent = Instant::now();
+    let status = wait_at_most(&mut run, Duration::from_secs(5));
+    let took = sent.elapsed();
+    eprintln!(
+        "SIGTERM inside the solve: the run ended {:.3} s after it",
+        took.as_secs_f64()
+    );
+    let status = status.expect("the run still ran 5 s after SIGTERM");
+    assert_eq!(status.code(), Some(130), "an interrupted run exits with 130");
+    assert!(took < Duration::from_secs(2), "{took:?} after SIGTERM");
+    let why = std::fs::read_to_string(out.join("INCOMPLETE")).unwrap();
+    assert!(
+        why.starts_with("interrupted at t = 0") && why.contains("abandoned"),
+        "INCOMPLETE says: {why}"
+    );
+    assert!(
+        !out.join("checkpoint.talus").exists(),
+        "none due before t = 0.01 s, and the half step is not saved"
+    );
+    let summary = recording::inspect(&out.join("recording.mcap")).unwrap();
+    assert!(summary.complete, "the recording is closed properly");
+    let frames = frames(&out);
+    assert_eq!(
+        frames.len(),
+        1,
+        "the frame at t = 0, and none of the abandoned step"
+    );
+    assert_eq!(frames[0].0, 0.0);
 }

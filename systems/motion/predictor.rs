@@ -15,7 +15,8 @@
 //! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, PressureAccelerations (with the
 //! incremental splitting), Viscosities and WallOffsets (when a rheology is scheduled),
 //! WallFrictions and WallGrips (where walls are not no-slip; the grips where they have
-//! Coulomb friction); `predict_implicit` also ViscousSolver. Writes: Accelerations (the
+//! Coulomb friction); `predict_implicit` also ViscousSolver and Interrupt (a stop request
+//! ends its CG solve). Writes: Accelerations (the
 //! predictor's acceleration (u* - u^k) / dt), Velocities (u*), Positions (r*); `predict`
 //! also PairSumBuffer (the stress term's pair sums) and its `StressScratch` (a `Local`);
 //! `predict_implicit`
@@ -26,6 +27,7 @@ use super::viscous_solve::{
 };
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::{NeighbourGrid, PairSumBuffer};
+use crate::interrupt::Interrupt;
 use crate::parameters::{SimClock, SolverParameters, Warnings};
 use crate::particles::{
     Accelerations, Kind, Kinds, Positions, PressureAccelerations, Velocities, Viscosities, WallFrictions,
@@ -91,7 +93,8 @@ pub fn predict_implicit(
     wall_offsets: Res<WallOffsets>,
     frictions: Option<Res<WallFrictions>>,
     grips: Option<Res<WallGrips>>,
-    solver: Res<ViscousSolver>,
+    // One parameter for two: a system takes at most 16.
+    (solver, interrupt): (Res<ViscousSolver>, Res<Interrupt>),
     mut scratch: ResMut<ViscousScratch>,
     mut stats: ResMut<ViscousSolveStats>,
     mut warnings: ResMut<Warnings>,
@@ -119,7 +122,12 @@ pub fn predict_implicit(
         &mut accelerations,
     );
     let c = params.lattice.laplacian_coefficient() * clock.dt / params.density;
-    let (iterations, residual) = viscous_solve::solve(c, &kinds, &mut accelerations, &mut scratch, &solver);
+    let Some((iterations, residual)) =
+        viscous_solve::solve(c, &kinds, &mut accelerations, &mut scratch, &solver, &interrupt)
+    else {
+        // Stopped from outside: the step is abandoned, its state never used.
+        return;
+    };
     stats.iterations = iterations;
     stats.residual = residual;
     stats.solves += 1;

@@ -101,6 +101,7 @@
 //! chunk grow with headroom when its pairs outgrow them, so a settled run stops allocating.
 
 use crate::grid::NeighbourGrid;
+use crate::interrupt::Interrupt;
 use crate::kernel::Kernel;
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, WallFrictions, WallGrips};
@@ -516,14 +517,17 @@ fn ratio(coupled: bool, a: DVec2, b: DVec2) -> DVec2 {
 
 /// Solves A a = a_e in place, A from the rows [`store_rows`] stored: `accelerations` holds
 /// a_e on entry (zero on boundary particles) and a on exit. `c` is (2 D_m / (lambda n0))
-/// dt / rho. Returns the iterations taken and the final relative residual.
+/// dt / rho. Returns the iterations taken and the final relative residual, or `None` when
+/// `interrupt` stopped it (polled before every iteration, [`Interrupt::stop_here`]:
+/// `accelerations` then holds an unfinished iterate, and the step is abandoned).
 pub fn solve(
     c: f64,
     kinds: &[Kind],
     accelerations: &mut [DVec2],
     scratch: &mut ViscousScratch,
     solver: &ViscousSolver,
-) -> (u32, f64) {
+    interrupt: &Interrupt,
+) -> Option<(u32, f64)> {
     let n = accelerations.len();
     let chunks = n.div_ceil(CHUNK);
     let ViscousScratch {
@@ -573,11 +577,16 @@ pub fn solve(
     let [bb, mut rz, rr] = total(partials);
     let scale = (bb.x + bb.y).sqrt();
     if scale == 0.0 {
-        return (0, 0.0);
+        return Some((0, 0.0));
     }
     let mut residual_norm = (rr.x + rr.y).sqrt() / scale;
     let mut iterations = 0;
     while residual_norm > solver.tolerance && iterations < solver.max_iterations {
+        // One atomic load an iteration, a pass over every particle: a long solve ends
+        // within an iteration of the stop request's grace (`interrupt.rs`).
+        if interrupt.stop_here() {
+            return None;
+        }
         iterations += 1;
         // q = A p, and p . q.
         {
@@ -633,7 +642,7 @@ pub fn solve(
                 }
             });
     }
-    (iterations, residual_norm)
+    Some((iterations, residual_norm))
 }
 
 #[cfg(test)]
@@ -819,7 +828,8 @@ mod tests {
             max_iterations: 500,
         };
         store_rows(&cloud.operator(), &cloud.kinds, &mut scratch);
-        let (iterations, residual) = solve(C, &cloud.kinds, &mut x, &mut scratch, &solver);
+        let (iterations, residual) = solve(C, &cloud.kinds, &mut x, &mut scratch, &solver, &Interrupt::new())
+            .expect("not interrupted");
         assert!(
             iterations > 1 && iterations < 500 && residual <= 1e-10,
             "{iterations} iterations, residual {residual:.2e}"
