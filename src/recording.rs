@@ -9,6 +9,10 @@
 //! ("point_fields"), so that [`inspect`] shows them without decoding a frame.
 //! Messages go into zstd-compressed chunks of about 1 MiB: a run killed mid-way leaves a file
 //! that [`inspect`], [`read_scalars`] and [`read_frames`] read up to its last complete chunk.
+//! A simulation's recording also closes its chunk after the first frame and then at the first
+//! frame after every 10 s of wall time ([`Recorder::flush_when_due`]), so that a slow run
+//! killed at any time after its first frame leaves that frame, and all but the last 10 s of
+//! the others, readable.
 
 use std::{
     borrow::Cow,
@@ -18,7 +22,7 @@ use std::{
     fs::File,
     io::{self, BufReader, BufWriter, Read, Seek, SeekFrom, Write},
     path::{Path, PathBuf},
-    time::{SystemTime, UNIX_EPOCH},
+    time::{Duration, Instant, SystemTime, UNIX_EPOCH},
 };
 
 use foxglove::{
@@ -48,6 +52,8 @@ const SCALARS_SCHEMA: &str = "talus.Scalars";
 const SCENE_METADATA: &str = "scene";
 /// Target uncompressed size of a chunk: about what a killed run loses at most.
 const CHUNK_SIZE: u64 = 1 << 20;
+/// Wall time after which [`Recorder::flush_when_due`] closes the open chunk.
+const FLUSH_EVERY: Duration = Duration::from_secs(10);
 /// Longest record a reader accepts even in a shorter file: inside a compressed chunk, a frame's
 /// message may be longer than the whole file (4M particles of 9 fields are 144 MB).
 const RECORD_LENGTH_LIMIT: u64 = 1 << 30;
@@ -169,6 +175,11 @@ pub struct Recorder {
     points: BytesMut,
     /// Encoded message, reused for every message.
     message: Vec<u8>,
+    /// When the open chunk was last closed by [`Recorder::flush`]; `None` before the first
+    /// flush after the header.
+    flushed: Option<Instant>,
+    /// Wall time after which [`Recorder::flush_when_due`] flushes again.
+    flush_every: Duration,
 }
 
 impl Recorder {
@@ -217,6 +228,8 @@ impl Recorder {
             },
             points: BytesMut::new(),
             message: Vec::new(),
+            flushed: None,
+            flush_every: FLUSH_EVERY,
         })
     }
 
@@ -307,7 +320,26 @@ impl Recorder {
     /// that it survives the process being killed.
     pub fn flush(&mut self) -> Result<(), RecordingError> {
         let writer = self.writer.as_mut().expect("the recording is already finished");
-        writer.flush().map_err(RecordingError::mcap(&self.path))
+        writer.flush().map_err(RecordingError::mcap(&self.path))?;
+        self.flushed = Some(Instant::now());
+        Ok(())
+    }
+
+    /// [`Recorder::flush`] if nothing was flushed since the header, or if `flush_every` (10 s
+    /// unless [`Recorder::set_flush_every`] says otherwise) of wall time has passed since the
+    /// last flush. Called after each frame's messages (one clock reading a frame, no system
+    /// call unless it flushes): a process killed at any time after the first frame leaves it
+    /// readable, and loses at most the frames of the last `flush_every` or 1 MiB.
+    pub fn flush_when_due(&mut self) -> Result<(), RecordingError> {
+        match self.flushed {
+            Some(at) if at.elapsed() < self.flush_every => Ok(()),
+            _ => self.flush(),
+        }
+    }
+
+    /// Sets the wall time after which [`Recorder::flush_when_due`] flushes again (10 s).
+    pub fn set_flush_every(&mut self, every: Duration) {
+        self.flush_every = every;
     }
 
     /// Writes one particle frame on "/particles" as a `foxglove.PointCloud` in frame "world":

@@ -2,7 +2,8 @@
 //! current step with a checkpoint and a closed recording (exit 130); after `kill -9` the
 //! recording reads up to its last complete chunk; and `talus resume` finishes either run with
 //! a recording identical, frame for frame, to that of a run never stopped. SIGTERM ends a run
-//! within a second or two even in a step that does not end (a CG solve that never converges).
+//! within a second or two even in a step that does not end (a CG solve that never converges),
+//! and a run killed a few seconds after its start leaves its first frame readable.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output};
@@ -245,4 +246,29 @@ fn sigterm_ends_a_run_inside_a_solve_that_never_converges() {
         "the frame at t = 0, and none of the abandoned step"
     );
     assert_eq!(frames[0].0, 0.0);
+}
+
+#[test]
+fn a_run_killed_seconds_after_its_start_leaves_its_first_frame_readable() {
+    let out = scratch("early-kill");
+    let started = Instant::now();
+    let mut run = talus()
+        .args(["run", "scenes/dam_break.ron", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("the binary starts");
+    wait_for_start(&mut run, &out);
+    std::thread::sleep(Duration::from_secs(3).saturating_sub(started.elapsed()));
+    signal(&run, "-KILL");
+    run.wait().unwrap();
+    let killed = started.elapsed();
+    let frames = frames(&out);
+    eprintln!(
+        "killed {:.1} s after its start: {} frames readable",
+        killed.as_secs_f64(),
+        frames.len()
+    );
+    assert!(!frames.is_empty(), "no readable frame {killed:?} after the start");
+    assert_eq!(frames[0].0, 0.0, "the first frame is the initial state");
 }

@@ -192,6 +192,36 @@ fn killed_run_reads_up_to_its_last_complete_chunk() {
     std::fs::remove_file(&path).unwrap();
 }
 
+/// Small frames that would fill a 1 MiB chunk only after thousands: the first reaches the file
+/// at once, and later ones once the flush interval has passed, while the recorder is still
+/// open (as a killed run leaves it).
+#[test]
+fn the_first_frame_and_then_one_an_interval_reach_the_file_before_a_chunk_fills() {
+    let path = temp_path("early");
+    let mut recorder = Recorder::create(&path, "early", "()", PointFields::Base).unwrap();
+    let columns = Columns::new(50, 0);
+    let write = |recorder: &mut Recorder, frame: usize| {
+        recorder.write_frame(&columns.frame(0.25 * frame as f64)).unwrap();
+        recorder.write_scalars(&scalars(frame)).unwrap();
+        recorder.flush_when_due().unwrap();
+    };
+    write(&mut recorder, 0);
+    assert_eq!(read_frames(&path).unwrap().len(), 1, "the first frame is flushed");
+    write(&mut recorder, 1);
+    assert_eq!(
+        read_frames(&path).unwrap().len(),
+        1,
+        "the second is not, 10 s not having passed"
+    );
+    recorder.set_flush_every(std::time::Duration::from_millis(50));
+    std::thread::sleep(std::time::Duration::from_millis(60));
+    write(&mut recorder, 2);
+    assert_eq!(read_frames(&path).unwrap().len(), 3, "the interval passed");
+    assert_eq!(read_scalars(&path).unwrap().len(), 3);
+    std::mem::forget(recorder);
+    std::fs::remove_file(&path).unwrap();
+}
+
 #[test]
 fn every_prefix_of_a_recording_reads_without_error() {
     let path = temp_path("whole");

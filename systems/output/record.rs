@@ -181,7 +181,10 @@ pub fn record_frame(
     let written = recording
         .0
         .write_frame(&frame)
-        .and_then(|_| recording.0.write_scalars(&s));
+        .and_then(|_| recording.0.write_scalars(&s))
+        // The first frame, and then one every 10 s of wall time, reach the file at once: a
+        // slow run killed early still leaves a readable recording.
+        .and_then(|_| recording.0.flush_when_due());
     if let Err(e) = written {
         halt.0 = Some(format!("cannot write the recording: {e}"));
     }
