@@ -3,7 +3,7 @@
 //!
 //! A checkpoint holds the resolved scene, every particle column the scene's systems use
 //! (through [`ColumnRegistry`]), and the few resources that change during a run: the clock,
-//! the gates, the probes' sums, the implicit solver's statistics, the output clock and how
+//! the gates, the count of particles that left the domain, the probes' sums, the implicit solver's statistics, the output clock and how
 //! many messages the recording had received. Everything else (the neighbour grid, scratch
 //! buffers, the solver's constants) is rebuilt from the scene or recomputed by the next step.
 //!
@@ -15,6 +15,7 @@
 use crate::particles::ColumnRegistry;
 use crate::recording::WrittenMessages;
 use crate::simulation::Simulation;
+use crate::systems::boundaries::departures::Departures;
 use crate::systems::boundaries::gates::Gates;
 use crate::systems::motion::viscous_solve::ViscousSolveStats;
 use crate::systems::output::bottom_pressure::BottomPressures;
@@ -30,7 +31,7 @@ use std::io::Write as _;
 use std::path::Path;
 
 /// Raised whenever what a checkpoint holds changes; a checkpoint of another format is refused.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 const MAGIC: &[u8; 8] = b"TALUSCKP";
 /// Magic, format version and CRC.
 const HEADER_LEN: usize = MAGIC.len() + 8;
@@ -56,6 +57,7 @@ struct State {
     /// (column name, encoded values), in registration order.
     columns: Vec<(String, Vec<u8>)>,
     gates: Option<Gates>,
+    departures: Option<Departures>,
     probes: Option<DepthProfiles>,
     sections: Option<VerticalSections>,
     surfaces: Option<SurfaceProfiles>,
@@ -102,6 +104,7 @@ impl Checkpoint {
                 clock: world.resource::<crate::parameters::SimClock>().clone(),
                 columns,
                 gates: saved(world),
+                departures: saved(world),
                 probes: saved(world),
                 sections: saved(world),
                 surfaces: saved(world),
@@ -138,6 +141,7 @@ impl Checkpoint {
         let mismatch = |what: &str| format!("the checkpoint does not match its scene: {what}");
         ColumnRegistry::load_all(world, &self.state.columns).map_err(|e| mismatch(&e))?;
         restore(world, &self.state.gates).map_err(|e| mismatch(&e))?;
+        restore(world, &self.state.departures).map_err(|e| mismatch(&e))?;
         restore(world, &self.state.probes).map_err(|e| mismatch(&e))?;
         restore(world, &self.state.sections).map_err(|e| mismatch(&e))?;
         restore(world, &self.state.surfaces).map_err(|e| mismatch(&e))?;

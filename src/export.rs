@@ -187,15 +187,20 @@ pub fn read_vtp(path: &Path) -> Result<VtpPoints, String> {
 }
 
 /// The scalar time series of `recording` as CSV: a header of each quantity with its unit, then
-/// one line per message; the implicit solve's columns only where a message has them.
+/// one line per message; the implicit solve's columns only where a message has them, and
+/// `lost_particles` only where a particle left the domain.
 pub fn scalars_csv(recording: &Path) -> Result<String, String> {
     let scalars = recording::read_scalars(recording).map_err(|e| e.to_string())?;
     let implicit = scalars.iter().any(|s| s.viscous_iterations.is_some());
     let mut csv = String::from(
         "time_s,step,dt_s,kinetic_energy_J_per_m,max_speed_m_per_s,max_density_error,material_particles,wall_particles,ghost_particles",
     );
+    let lost = scalars.iter().any(|s| s.lost_particles > 0);
     if implicit {
         csv.push_str(",viscous_iterations,viscous_residual");
+    }
+    if lost {
+        csv.push_str(",lost_particles");
     }
     csv.push('\n');
     for s in &scalars {
@@ -211,6 +216,7 @@ pub fn scalars_csv(recording: &Path) -> Result<String, String> {
             ghost_particles,
             viscous_iterations,
             viscous_residual,
+            lost_particles,
         } = s;
         let _ = write!(
             csv,
@@ -224,6 +230,9 @@ pub fn scalars_csv(recording: &Path) -> Result<String, String> {
                 optional(viscous_iterations.map(|n| n.to_string())),
                 optional(viscous_residual.map(|r| r.to_string()))
             );
+        }
+        if lost {
+            let _ = write!(csv, ",{lost_particles}");
         }
         csv.push('\n');
     }

@@ -589,7 +589,12 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
         }
         steps += 1;
         for warning in sim.take_warnings() {
-            bar.println(warning);
+            // A hidden bar (no terminal) drops what it is given to print.
+            if bar.is_hidden() {
+                eprintln!("{warning}");
+            } else {
+                bar.println(warning);
+            }
         }
         if let (Some(at), Some(every)) = (checkpoint_at, plan.checkpoint_every)
             && sim.time() >= at * (1.0 - 1e-12)
@@ -635,8 +640,9 @@ fn drive(sim: &mut Simulation, plan: &RunPlan) -> Result<(), Failure> {
     let reached = sim.abandoned_step().unwrap_or(sim.time());
     let particles = material + wall + ghost;
     eprintln!(
-        "talus: {steps} steps to t = {reached:.4} s in {wall_time:.1} s ({:.2e} particle-steps/s); recording {}",
+        "talus: {steps} steps to t = {reached:.4} s in {wall_time:.1} s ({:.2e} particle-steps/s); {}recording {}",
         steps as f64 * particles as f64 / wall_time.max(1e-9),
+        talus::report::lost_particles(sim).map_or(String::new(), |lost| format!("{lost}; ")),
         out.join(RECORDING_FILE).display()
     );
     if let Err(Failure::Interrupted(reason)) = &outcome {

@@ -157,6 +157,15 @@ pub struct Scalars {
     /// Final relative residual of that solve.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscous_residual: Option<f64>,
+    /// Material particles removed so far for leaving the domain (`domain.leave: Remove`);
+    /// written from the first one on, absent while it is 0, so that a run in which nothing
+    /// leaves records what it recorded before the count existed.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost_particles: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// Writes a recording. Finishes the file when dropped, if [`Recorder::finish`] was not called.
@@ -555,6 +564,7 @@ fn scalars_json_schema() -> Vec<u8> {
             "material_particles": integer("number of material particles"),
             "wall_particles": integer("number of wall particles"),
             "ghost_particles": integer("number of ghost particles"),
+            "lost_particles": integer("material particles removed so far for leaving the domain; absent while 0"),
         },
         "required": [
             "time", "step", "dt", "kinetic_energy", "max_speed", "max_density_error",

@@ -12,6 +12,15 @@ use std::path::{Path, PathBuf};
 /// Writes `<dir>/report.md` for a run of `scene` that ended with `sim`, whose probes wrote
 /// `files`, whose `Fields` probes drew `fields` and whose surge front was drawn beside the
 /// scene's reference in `surge` (`crate::probes::write_surge_front`); returns its path.
+/// "N particles left the domain" once a material particle has left it (and been removed).
+pub fn lost_particles(sim: &Simulation) -> Option<String> {
+    match sim.lost_particles() {
+        0 => None,
+        1 => Some("1 particle left the domain".into()),
+        n => Some(format!("{n} particles left the domain")),
+    }
+}
+
 pub fn write(
     scene: &Scene,
     sim: &Simulation,
@@ -29,6 +38,17 @@ pub fn write(
         sim.clock().step,
         scene.particle_spacing
     );
+    if let Some(lost) = lost_particles(sim) {
+        let first = sim.departures().and_then(|d| d.first);
+        let _ = writeln!(
+            out,
+            "\n{lost}{}, and were removed (`domain.leave: Remove`; the recording's `lost_particles`).",
+            first.map_or(String::new(), |f| format!(
+                " (the first at t = {:.4} s, at ({:.4}, {:.4}) m)",
+                f.time, f.position.x, f.position.y
+            ))
+        );
+    }
     let runouts = sim.runouts();
     if !runouts.is_empty() {
         out.push_str("\n## Runout\n\n");

@@ -26,7 +26,8 @@ pub struct Scene {
     /// What the scene is for and where its set-up comes from. Default: empty.
     #[serde(default)]
     pub description: String,
-    /// The region particles may occupy; a material particle leaving it is an error.
+    /// The region particles may occupy; what becomes of a material particle that leaves it
+    /// is the domain's `leave`.
     pub domain: Domain,
     /// The flowing material.
     pub material: Material,
@@ -50,7 +51,8 @@ pub struct Scene {
     #[serde(default)]
     pub periodic_x: bool,
     /// An open end: material particles past this x (m) leave the simulation, as grains off
-    /// the end of a chute. Default: none (a particle leaving the domain stops the run).
+    /// the end of a chute. Default: none (a particle leaving the domain is then what the
+    /// domain's `leave` says).
     #[serde(default)]
     pub outlet: Option<f64>,
     /// Numerical settings. Default: see [`Solver`].
@@ -322,6 +324,26 @@ pub struct Domain {
     pub min: Point,
     /// Upper-right corner (m).
     pub max: Point,
+    /// What a material particle that leaves the domain through a side with no wall does.
+    /// Default: `Remove`.
+    #[serde(default)]
+    pub leave: Leave,
+}
+
+/// What becomes of a material particle that leaves the domain's box (widened by DL / 2)
+/// through a side with no wall there: an open top, or beyond a wall's end
+/// (`systems/boundaries/departures.rs`). With `periodic_x` the box's x sides wrap, so only
+/// its bottom and top can be left. Wall and ghost particles are not material and never
+/// leave. A particle outside the box on a wall's solid side has crossed that wall: the
+/// blow-up guard stops the run either way.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Leave {
+    /// It is removed from the simulation and counted (the run's `lost_particles`), as peer
+    /// codes drop such particles; the first one raises a warning.
+    #[default]
+    Remove,
+    /// The blow-up guard stops the run (exit 3), as for a numerical failure.
+    Stop,
 }
 
 /// The flowing material: its bulk density and its rheology (the stress slot).

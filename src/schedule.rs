@@ -11,7 +11,8 @@
 //!  7. `FreeSurface`  n* < beta n0
 //!  8. `Pressure`     Tait equation of state, zero on the surface, ghosts copy walls
 //!  9. `Corrector`    u^{k+1}, r^{k+1} from the pressure gradient; settling damping
-//! 10. `Boundaries`   gates move, and are removed when open
+//! 10. `Boundaries`   gates move, and are removed when open; the outlet, the periodic wrap,
+//!     the wall guard; material that left the domain through an open side is removed
 //! 11. `Clock`        t += dt
 //! 12. `Output`       blow-up guard; frames and scalars at output times
 //!

@@ -10,7 +10,9 @@ use crate::particles::{
     Velocities, Viscosities, WallFrictions, WallGrips, WallOffsets, WallParents,
 };
 use crate::recording::{PointFields, Recorder};
-use crate::scene::{DepthProfileSpec, NumberDensity, PressureSplitting, Probe, Scene, TimeStep, ViscousTerm};
+use crate::scene::{
+    DepthProfileSpec, Leave, NumberDensity, PressureSplitting, Probe, Scene, TimeStep, ViscousTerm,
+};
 use crate::schedule::{Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
 use crate::systems::output::bottom_pressure::{self, BottomPressure, BottomPressures};
@@ -253,7 +255,8 @@ impl Simulation {
             step.add(Stage::Boundaries, "move gates", gates::move_gates);
             step.add(Stage::Boundaries, "remove open gates", gates::remove_open_gates);
         }
-        if !scene.gates.is_empty() || scene.outlet.is_some() {
+        let remove_departed = scene.domain.leave == Leave::Remove;
+        if !scene.gates.is_empty() || scene.outlet.is_some() || remove_departed {
             world.insert_resource(boundaries::RemovalScratch::new(n));
         }
         if let Some(x) = scene.outlet {
@@ -273,6 +276,15 @@ impl Simulation {
                 Stage::Boundaries,
                 "wall guard",
                 boundaries::wall_guard::guard_walls,
+            );
+        }
+        // Last: after the wrap and the wall guard have put back what they put back.
+        if remove_departed {
+            world.insert_resource(boundaries::departures::Departures::default());
+            step.add(
+                Stage::Boundaries,
+                "remove departed particles",
+                boundaries::departures::remove_departed,
             );
         }
         step.add(Stage::Clock, "advance clock", time::clock::advance_clock);
@@ -549,6 +561,16 @@ impl Simulation {
         self.world
             .get_resource::<R>()
             .map_or(&[], |r| probes(r).as_slice())
+    }
+
+    /// Material particles removed so far for leaving the domain (0 with `domain.leave: Stop`).
+    pub fn lost_particles(&self) -> u64 {
+        self.departures().map_or(0, |d| d.count)
+    }
+
+    /// The count and the first departure, with `domain.leave: Remove`.
+    pub fn departures(&self) -> Option<&boundaries::departures::Departures> {
+        self.world.get_resource()
     }
 
     /// Number of particles of each kind: (material, wall, ghost).

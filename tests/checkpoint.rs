@@ -210,3 +210,62 @@ fn a_damaged_or_foreign_checkpoint_is_refused() {
         "{error}"
     );
 }
+
+#[test]
+fn a_resume_after_particles_left_the_domain_keeps_their_count_bit_identical() {
+    // A block with no floor falls out through the bottom of the domain between t = 0.106
+    // and 0.136 s (`domain.leave: Remove`); the checkpoint at 0.12 s is in the middle of it.
+    let text = r#"Scene(
+        name: "falling",
+        domain: Domain(min: (0.0, 0.0), max: (0.1, 0.1)),
+        material: Material(density: 1000.0, rheology: Inviscid),
+        particle_spacing: 0.005,
+        blocks: [Rectangle(min: (0.03, 0.05), max: (0.07, 0.09))],
+        end_time: 0.2,
+    )"#;
+    let scene = Scene::parse("falling.ron".as_ref(), text).unwrap();
+    let mut whole = Simulation::new(&scene).unwrap();
+    whole.run_until(scene.end_time).unwrap();
+
+    let mut cut = Simulation::new(&scene).unwrap();
+    cut.run_until(0.12).unwrap();
+    let lost_at_checkpoint = cut.lost_particles();
+    assert!(
+        lost_at_checkpoint > 0 && lost_at_checkpoint < 64,
+        "{lost_at_checkpoint} of 64 lost at the checkpoint"
+    );
+    let bytes = Checkpoint::capture(&mut cut, text, scene.end_time, None)
+        .unwrap()
+        .to_bytes()
+        .unwrap();
+    let mut resumed = Simulation::new(&scene).unwrap();
+    Checkpoint::from_bytes(&bytes)
+        .unwrap()
+        .restore(&mut resumed)
+        .unwrap();
+    assert_eq!(resumed.lost_particles(), lost_at_checkpoint);
+    assert_eq!(resumed.departures(), cut.departures());
+    cut.run_until(0.15).unwrap();
+    resumed.run_until(scene.end_time).unwrap();
+
+    assert_eq!(resumed.clock().step, whole.clock().step);
+    assert_eq!(whole.lost_particles(), 64);
+    assert_eq!(resumed.departures(), whole.departures());
+    // The resumed run raises no second warning: its first departure is the checkpoint's.
+    assert!(
+        resumed
+            .take_warnings()
+            .iter()
+            .all(|w| !w.contains("left the domain"))
+    );
+    for k in 0..whole.particle_counts().0 {
+        let (a, b) = (
+            whole.column::<Positions>().unwrap(),
+            resumed.column::<Positions>().unwrap(),
+        );
+        assert_eq!(
+            (a[k].x.to_bits(), a[k].y.to_bits()),
+            (b[k].x.to_bits(), b[k].y.to_bits())
+        );
+    }
+}

@@ -1,4 +1,5 @@
-//! The blow-up guard stops a run whose material leaves the domain, and says so.
+//! The blow-up guard stops a run whose material leaves the domain (with `domain.leave:
+//! Stop`; tests/leave.rs has the default, `Remove`), and says so.
 
 use talus::{Scene, Simulation};
 
@@ -9,7 +10,7 @@ fn material_falling_out_of_the_domain_stops_the_run_with_a_diagnostic() {
         "falling.ron".as_ref(),
         r#"Scene(
             name: "falling",
-            domain: Domain(min: (0.0, 0.0), max: (0.1, 0.1)),
+            domain: Domain(min: (0.0, 0.0), max: (0.1, 0.1), leave: Stop),
             material: Material(density: 1000.0, rheology: Inviscid),
             particle_spacing: 0.005,
             blocks: [Rectangle(min: (0.03, 0.05), max: (0.07, 0.09))],

@@ -86,6 +86,7 @@ fn scalars(frame: usize) -> Scalars {
         ghost_particles: 1,
         viscous_iterations: (frame > 0).then_some(frame as u32),
         viscous_residual: (frame > 0).then_some(1e-9),
+        lost_particles: frame as u64 / 2,
     }
 }
 

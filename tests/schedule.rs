@@ -74,7 +74,13 @@ fn a_scene_without_walls_or_gates_has_no_boundary_particles_or_their_columns() {
     let (_, walls, ghosts) = sim.particle_counts();
     assert_eq!((walls, ghosts), (0, 0));
     assert!(sim.column::<WallParents>().is_none() && sim.column::<GateMembers>().is_none());
-    assert!(!has_stage(&sim, "Boundaries"), "{:?}", sim.schedule());
+    // Only the removal of material that leaves the domain (`domain.leave: Remove`).
+    let boundaries: Vec<String> = sim
+        .schedule()
+        .into_iter()
+        .filter(|s| s.starts_with("Boundaries:"))
+        .collect();
+    assert_eq!(boundaries, ["Boundaries: remove departed particles"]);
 }
 
 #[test]

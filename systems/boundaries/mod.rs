@@ -1,4 +1,5 @@
 //! Moving, removed, open and periodic boundaries.
+pub mod departures;
 pub mod gates;
 pub mod outlet;
 pub mod periodic;
@@ -8,8 +9,9 @@ pub mod wall_guard;
 use crate::particles::{ColumnRegistry, Kinds, WallParents};
 use bevy_ecs::prelude::*;
 
-/// Buffers for removing particles, sized for the particle count when the scene has gates or
-/// an outlet (removals only shrink it), so that a removal does not allocate.
+/// Buffers for removing particles, sized for the particle count when the scene has gates, an
+/// outlet or `domain.leave: Remove` (removals only shrink it), so that a removal does not
+/// allocate.
 #[derive(Resource, Default)]
 pub struct RemovalScratch {
     keep: Vec<u32>,

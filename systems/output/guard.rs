@@ -3,14 +3,19 @@
 //! run with a diagnostic (which check, which particle, where) instead of letting it go on
 //! silently. The domain is widened by
 //! half a spacing: a wall drawn on the domain's edge has its wall particles there, and a
-//! particle pressed against a wall may graze its face without having crossed it.
+//! particle pressed against a wall may graze its face without having crossed it. With
+//! `domain.leave: Remove` (the default) a particle that left through a side with no wall is
+//! removed before the guard sees it (`systems/boundaries/departures.rs`): one still outside
+//! has crossed a wall.
 //!
 //! Reads: SolverParameters, SimClock, Kinds, Positions, Velocities, NumberDensities or
-//! ContinuityDensities (the density of the equation of state). Writes: Halt.
+//! ContinuityDensities (the density of the equation of state), Departures (with `Remove`).
+//! Writes: Halt.
 
 use crate::parameters::{Halt, SimClock, SolverParameters};
 use crate::particles::{ContinuityDensities, Kind, Kinds, NumberDensities, Positions, Velocities};
 use crate::systems::CHUNK;
+use crate::systems::boundaries::departures::Departures;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
@@ -20,6 +25,31 @@ use rayon::prelude::*;
 /// a neighbour.
 pub const MAX_COMPRESSION: f64 = 0.3;
 
+/// The domain's box widened by DL / 2, without its x sides when the domain is periodic in x.
+#[derive(Clone, Copy, Debug)]
+pub struct DomainBox {
+    lo: glam::DVec2,
+    hi: glam::DVec2,
+    periodic: bool,
+}
+
+impl DomainBox {
+    pub fn of(params: &SolverParameters) -> Self {
+        let margin = glam::DVec2::splat(0.5 * params.lattice.dl);
+        Self {
+            lo: params.domain_min - margin,
+            hi: params.domain_max + margin,
+            periodic: params.period_x.is_some(),
+        }
+    }
+
+    /// Whether `r` lies in the box (false when `r` is not finite).
+    #[inline]
+    pub fn contains(&self, r: glam::DVec2) -> bool {
+        (self.periodic || (r.x >= self.lo.x && r.x <= self.hi.x)) && r.y >= self.lo.y && r.y <= self.hi.y
+    }
+}
+
 pub fn guard_blow_up(
     params: Res<SolverParameters>,
     clock: Res<SimClock>,
@@ -28,13 +58,12 @@ pub fn guard_blow_up(
     velocities: Res<Velocities>,
     summation: Res<NumberDensities>,
     continuity: Option<Res<ContinuityDensities>>,
+    departures: Option<Res<Departures>>,
     mut halt: ResMut<Halt>,
 ) {
     let densities = continuity.as_deref().map_or(&summation.0, |c| &c.0);
     let dense = (1.0 + MAX_COMPRESSION) * params.lattice.n0;
-    let margin = glam::DVec2::splat(0.5 * params.lattice.dl);
-    let (lo, hi) = (params.domain_min - margin, params.domain_max + margin);
-    let periodic = params.period_x.is_some();
+    let bounds = DomainBox::of(&params);
     // The lowest offending index, so the report does not depend on the thread count.
     let offender = (0..kinds.len())
         .into_par_iter()
@@ -42,12 +71,7 @@ pub fn guard_blow_up(
         .filter(|&i| {
             let (r, u) = (positions[i], velocities[i]);
             kinds[i] == Kind::Material
-                && !(r.is_finite()
-                    && u.is_finite()
-                    && (periodic || (r.x >= lo.x && r.x <= hi.x))
-                    && r.y >= lo.y
-                    && r.y <= hi.y
-                    && densities[i] <= dense)
+                && !(r.is_finite() && u.is_finite() && bounds.contains(r) && densities[i] <= dense)
         })
         .min();
     if let Some(i) = offender {
@@ -57,6 +81,9 @@ pub fn guard_blow_up(
             "has a non-finite position or velocity".to_string()
         } else if densities[i] > dense {
             format!("has n/n0 - 1 = {compression:.3}, beyond {MAX_COMPRESSION}")
+        } else if departures.is_some() {
+            // Those that leave through an open side are removed before the guard.
+            "left the domain through a wall (it lies on the wall's solid side)".to_string()
         } else {
             "left the domain".to_string()
         };

@@ -1,8 +1,9 @@
 //! Recording: at every output time, and at each time of a `Fields` probe (whose images are
 //! drawn from these frames after the run), one particle frame (position, speed, pressure, kind, and
 //! with the mu(I) rheology the friction factor, inertial number and regime) and one set of
-//! scalars (kinetic energy, maximum speed, maximum density error, particle counts, and the last
-//! implicit viscous solve's CG iterations and residual) into the MCAP recording
+//! scalars (kinetic energy, maximum speed, maximum density error, particle counts, the last
+//! implicit viscous solve's CG iterations and residual, and the material particles lost
+//! through the domain's open sides once there are any) into the MCAP recording
 //! (`src/recording.rs`).
 //!
 //! The density error is that of the number density that feeds the equation of state: n*,
@@ -10,7 +11,8 @@
 //!
 //! Reads: SimClock, SolverParameters, Positions, Velocities, Pressures, Kinds,
 //! NumberDensities or ContinuityDensities, FrictionFactors, InertialNumbers, FlowRegimes
-//! (with mu(I)), ViscousSolveStats (with the implicit viscous term). Writes: OutputClock,
+//! (with mu(I)), ViscousSolveStats (with the implicit viscous term), Departures (with
+//! `domain.leave: Remove`). Writes: OutputClock,
 //! Recording, Halt (on a write error).
 
 use crate::parameters::{Halt, SimClock, SolverParameters};
@@ -19,6 +21,7 @@ use crate::particles::{
     Positions, Pressures, Velocities,
 };
 use crate::recording::{Frame, GranularColumns, Recorder, Scalars};
+use crate::systems::boundaries::departures::Departures;
 use crate::systems::motion::viscous_solve::ViscousSolveStats;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -101,6 +104,7 @@ pub fn scalars(
     kinds: &[Kind],
     densities: &[f64],
     viscous: Option<&ViscousSolveStats>,
+    lost_particles: u64,
 ) -> Scalars {
     let mass = params.particle_mass();
     let n0 = params.lattice.n0;
@@ -116,6 +120,7 @@ pub fn scalars(
         ghost_particles: 0,
         viscous_iterations: viscous.map(|v| v.iterations),
         viscous_residual: viscous.map(|v| v.residual),
+        lost_particles,
     };
     // Sequential sums, so the result does not depend on the thread count.
     for i in 0..kinds.len() {
@@ -147,6 +152,7 @@ pub fn record_frame(
     granular: GranularParams,
     viscous: Option<Res<ViscousSolveStats>>,
     continuity: Option<Res<ContinuityDensities>>,
+    departures: Option<Res<Departures>>,
     mut output: ResMut<OutputClock>,
     mut recording: ResMut<Recording>,
     mut halt: ResMut<Halt>,
@@ -177,6 +183,7 @@ pub fn record_frame(
         &kinds,
         densities,
         viscous.as_deref(),
+        departures.map_or(0, |d| d.count),
     );
     let written = recording
         .0
