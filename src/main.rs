@@ -824,7 +824,7 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     let per_step = started.elapsed().as_secs_f64() / probe_steps as f64;
     let clock = sim.clock();
     out.push(format!("dt = {:.3e} s, limited by {}", clock.dt, clock.limit));
-    let steps = scene.end_time / clock.dt;
+    let steps = scene.steps_at(clock.dt);
     out.push(format!(
         "estimate: about {steps:.0} steps, {:.0} s of wall time at {:.2} ms a step (on this machine, now)",
         steps * per_step,

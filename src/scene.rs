@@ -976,6 +976,16 @@ fn field_at<'a>(tree: &'a mut serde_json::Value, path: &str) -> Result<&'a mut s
 /// The most samples a probe may take over a run (its `every` against `end_time`).
 const MAX_PROBE_SAMPLES: f64 = 1e6;
 
+/// The most frames a run may record (`end_time / output_interval`): a million frames of even
+/// a small scene fill a disk, and the adaptive step lands on each frame, so a tiny interval
+/// is also a tiny step (at 1e-300 s, a run that never left t = 0).
+const MAX_FRAMES: f64 = 1e6;
+
+/// The most time steps a scene may imply (`end_time` over the largest step it can take, see
+/// [`Scene::largest_time_step`]): 1e9 steps are days at a millisecond a step, and a step
+/// far below the clock's resolution never advances it.
+const MAX_STEPS: f64 = 1e9;
+
 /// The most particles a scene may ask for: what fits in memory at a generous 1 kB each.
 fn particle_budget() -> usize {
     let available = std::fs::read_to_string("/proc/meminfo")
@@ -1163,6 +1173,29 @@ impl Scene {
             ));
         }
         warnings
+    }
+
+    /// The largest time step (s) a run of the scene takes, and the limit that sets it: the
+    /// fixed step, or else the smallest of the limits that hold with the material at rest
+    /// (the acoustic C DL / c0 and the body force's; `stable_time_step` with no speed and no
+    /// viscosity, the step the run's first step takes without a stress). The advection and
+    /// viscous limits only shorten it, so `end_time` over it is the fewest steps the run can
+    /// take.
+    pub fn largest_time_step(&self) -> (f64, crate::parameters::TimeStepLimit) {
+        match self.solver.time_step {
+            TimeStep::Fixed(dt) => (dt, crate::parameters::TimeStepLimit::Fixed),
+            TimeStep::Adaptive => crate::systems::time::time_step::stable_time_step(
+                &crate::parameters::SolverParameters::from_scene(self),
+                0.0,
+                0.0,
+            ),
+        }
+    }
+
+    /// How many steps of `dt` (s) the run takes: `talus check`'s estimate, from the step it
+    /// measures, and the bound on a scene's steps, from [`Scene::largest_time_step`].
+    pub fn steps_at(&self, dt: f64) -> f64 {
+        self.end_time / dt
     }
 
     /// Checks physical and numerical ranges. Returns the offending field's path and why.
@@ -1370,13 +1403,21 @@ impl Scene {
         if s.reorder_every == 0 {
             return fail("solver.reorder_every", "must be at least 1 step".into());
         }
-        if let Some(settling) = &s.settling
-            && !(settling.duration >= 0.0 && finite_positive(settling.damping_time))
-        {
-            return fail(
-                "solver.settling",
-                "duration must be >= 0 s and damping_time > 0 s".into(),
-            );
+        if let Some(settling) = &s.settling {
+            // Damping past end_time is harmless (the run ends), but an infinite phase is no
+            // phase.
+            if !(settling.duration.is_finite() && settling.duration >= 0.0) {
+                return fail(
+                    "solver.settling.duration",
+                    format!("must be finite and >= 0 s, got {}", settling.duration),
+                );
+            }
+            if !finite_positive(settling.damping_time) {
+                return fail(
+                    "solver.settling.damping_time",
+                    format!("must be > 0 s, got {}", settling.damping_time),
+                );
+            }
         }
         if let Some(c) = &s.collision
             && !(c.distance_ratio > 0.0 && c.distance_ratio < 1.0 && (0.0..=1.0).contains(&c.restitution))
@@ -1411,6 +1452,16 @@ impl Scene {
             return fail(
                 "output_interval",
                 format!("must be > 0 s, got {}", self.output_interval),
+            );
+        }
+        let frames = self.end_time / self.output_interval;
+        if frames > MAX_FRAMES {
+            return fail(
+                "output_interval",
+                format!(
+                    "must leave at most {MAX_FRAMES:e} frames over end_time = {} s, got {:e} ({frames:.0e} frames)",
+                    self.end_time, self.output_interval
+                ),
             );
         }
         for (k, probe) in self.probes.iter().enumerate() {
@@ -1660,16 +1711,24 @@ impl Scene {
             cells += (length / dl + 2.0 * points.len() as f64) * (self.ghost_layers() + 1) as f64;
         }
         for (k, gate) in self.gates.iter().enumerate() {
-            match gate.release {
-                Release::Remove { at } if at.is_finite() && at >= 0.0 => {}
-                Release::Lift { start, speed }
-                    if start.is_finite() && start >= 0.0 && finite_positive(speed) => {}
-                _ => {
-                    return fail(
-                        &format!("gates[{k}].release"),
-                        "times must be >= 0 s and a lift speed > 0 m/s".into(),
-                    );
-                }
+            // A release after end_time is legal: the gate stays for the whole run.
+            let (name, time) = match gate.release {
+                Release::Remove { at } => ("at", at),
+                Release::Lift { start, .. } => ("start", start),
+            };
+            if !(time.is_finite() && time >= 0.0) {
+                return fail(
+                    &format!("gates[{k}].release.{name}"),
+                    format!("must be finite and >= 0 s, got {time}"),
+                );
+            }
+            if let Release::Lift { speed, .. } = gate.release
+                && !finite_positive(speed)
+            {
+                return fail(
+                    &format!("gates[{k}].release.speed"),
+                    format!("a lift speed must be > 0 m/s, got {speed}"),
+                );
             }
         }
         let budget = particle_budget();
@@ -1694,6 +1753,28 @@ impl Scene {
                     "the neighbour grid over the domain needs about {grid_cells:.3e} cells of side r_e; at most {grid_limit:.3e} fit: shrink the domain or enlarge particle_spacing"
                 ),
             );
+        }
+        // Last: the step limits read the resolved solver constants, which need every field
+        // above in range.
+        let (dt, limit) = self.largest_time_step();
+        let steps = self.steps_at(dt);
+        if !(steps <= MAX_STEPS) {
+            return match limit {
+                crate::parameters::TimeStepLimit::Fixed => fail(
+                    "solver.time_step",
+                    format!(
+                        "the run takes {steps:.3e} steps of dt = {dt:.3e} s over end_time = {} s, more than the {MAX_STEPS:e} a run may take",
+                        self.end_time
+                    ),
+                ),
+                _ => fail(
+                    "end_time",
+                    format!(
+                        "the run takes at least {steps:.3e} steps of at most dt = {dt:.3e} s (the {limit} limit) over end_time = {} s, more than the {MAX_STEPS:e} a run may take",
+                        self.end_time
+                    ),
+                ),
+            };
         }
         self.validate_reference()
     }

@@ -422,6 +422,65 @@ const CASES: &[Case] = &[
         fragments: &["ascending order within [0, end_time = 1] s"],
     },
     Case {
+        file: "output_interval_too_many_frames.ron",
+        code: 2,
+        at: Some((13, 5)),
+        field: Some("output_interval"),
+        fragments: &[
+            "must leave at most 1e6 frames over end_time = 1 s",
+            "got 1e-7 (1e7 frames)",
+        ],
+    },
+    Case {
+        file: "end_time_too_many_steps.ron",
+        code: 2,
+        at: Some((12, 5)),
+        field: Some("end_time"),
+        fragments: &[
+            "takes at least 7.9",
+            "steps of at most dt = 1.26",
+            "more than the 1e9 a run may take",
+        ],
+    },
+    Case {
+        file: "fixed_time_step_too_many_steps.ron",
+        code: 2,
+        at: Some((13, 9)),
+        field: Some("solver.time_step"),
+        fragments: &[
+            "takes 1.000e12 steps of dt = 1.000e-12 s",
+            "more than the 1e9 a run may take",
+        ],
+    },
+    Case {
+        file: "settling_duration_infinite.ron",
+        code: 2,
+        at: Some((13, 33)),
+        field: Some("solver.settling.duration"),
+        fragments: &["must be finite and >= 0 s, got inf"],
+    },
+    Case {
+        file: "gate_lift_start_nan.ron",
+        code: 2,
+        at: Some((14, 23)),
+        field: Some("gates[0].release.start"),
+        fragments: &["must be finite and >= 0 s, got NaN"],
+    },
+    Case {
+        file: "pressure_sensor_every_too_small.ron",
+        code: 2,
+        at: Some((13, 76)),
+        field: Some("probes[0].every"),
+        fragments: &["must be > 0 s and leave at most 1e6 samples", "got 1e-300"],
+    },
+    Case {
+        file: "section_time_nan.ron",
+        code: 2,
+        at: Some((13, 67)),
+        field: Some("probes[0].times"),
+        fragments: &["ascending order within [0, end_time = 1] s"],
+    },
+    Case {
         file: "not_utf8.ron",
         code: 2,
         at: None,
@@ -590,4 +649,61 @@ fn shipped_scenes_pass_check() {
         "shipped scenes failed `talus check`:\n{}",
         failures.join("\n")
     );
+}
+
+/// Runs `talus ARGS` from the crate root, killed after `limit`: `None` if it was (a run that
+/// does not end).
+fn talus_within(args: &[&str], limit: std::time::Duration) -> Option<Output> {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .current_dir(manifest_dir())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("talus runs");
+    let started = std::time::Instant::now();
+    while child.try_wait().expect("talus can be waited on").is_none() {
+        if started.elapsed() > limit {
+            child.kill().expect("talus can be killed");
+            child.wait().expect("talus ends once killed");
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    Some(child.wait_with_output().expect("talus's output"))
+}
+
+#[test]
+fn a_scene_that_cannot_finish_is_refused_by_check_and_run() {
+    // Issue 32: frames 1e-300 s apart clamped every step onto the next frame, and `talus run`
+    // never left t = 0.
+    let out = std::env::temp_dir().join(format!("talus-unending-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let set = ["--set", "output_interval=1e-300"];
+    let scene = "scenes/chute_periodic.ron";
+    let limit = std::time::Duration::from_secs(20);
+    for args in [
+        vec!["check", scene],
+        vec!["run", scene, "--out", out.to_str().unwrap()],
+    ] {
+        let args = [&args[..], &set[..]].concat();
+        let output =
+            talus_within(&args, limit).unwrap_or_else(|| panic!("talus {args:?} ran past {limit:?}"));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "talus {args:?}:\n{stderr}");
+        let compact = without_whitespace(&headline(&stderr));
+        for fragment in [
+            "--set output_interval=1e-300: output_interval must leave at most 1e6 frames",
+            "got 1e-300",
+        ] {
+            assert!(
+                compact.contains(&without_whitespace(fragment)),
+                "talus {args:?} does not say `{fragment}`:\n{stderr}"
+            );
+        }
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    assert!(!out.exists(), "a refused run left its output folder");
 }

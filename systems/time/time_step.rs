@@ -9,8 +9,9 @@
 //! ((v_j - v_i) . e)^2 <= |v_j - v_i|^2, so the projected operator's largest eigenvalue is
 //! at most K times the Laplacian's (on the periodic lattice it is 2.63 times).
 //! And no later than the next output (a frame of the interval or a `Fields` probe's) or the
-//! end of the run. A fixed dt from the scene is
-//! checked against the same limits; breaking one raises a warning once.
+//! end of the run, unless that cuts it below 1e-6 of the acoustic step (`DEADLINE_FLOOR`).
+//! A fixed dt from the scene is checked against the same limits; breaking one raises a
+//! warning once.
 //!
 //! Reads: SolverParameters, Kinds, Velocities, Viscosities (if a rheology is scheduled),
 //! OutputClock (if recording). Writes: SimClock (dt, limit), Warnings.
@@ -21,6 +22,10 @@ use crate::scene::{StressDivergence, TimeStep, ViscousTerm};
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+
+/// The shortest step a deadline (the next output, the end of the run) may cut a step to, as
+/// a fraction of the larger of the step and the acoustic one.
+pub const DEADLINE_FLOOR: f64 = 1e-6;
 
 /// The smallest of the time-step limits for a given maximum speed and viscosity, and which
 /// it is.
@@ -100,8 +105,14 @@ pub fn choose_time_step(
     if let (Some(output), TimeStep::Adaptive) = (output, &params.time_step) {
         deadline = deadline.min(output.next_frame());
     }
+    // The step lands on the deadline, but is never cut below DEADLINE_FLOOR of the larger of
+    // itself and the acoustic step: a deadline closer than that is passed by a whole step
+    // (the frame is then written just after its time). So no output interval, probe time or
+    // end time can force the step below 1e-6 C DL / c0, however close the frames lie; and
+    // the scene's bound on its frames (at most 1e6) bounds how many steps they shorten.
+    let acoustic = params.courant * params.lattice.dl / params.sound_speed;
     let remaining = deadline - clock.time;
-    if remaining > 1e-6 * dt && remaining < dt {
+    if remaining > DEADLINE_FLOOR * dt.max(acoustic) && remaining < dt {
         dt = remaining;
         why = TimeStepLimit::Deadline;
     }
