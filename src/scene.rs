@@ -1758,7 +1758,7 @@ impl Scene {
         // above in range.
         let (dt, limit) = self.largest_time_step();
         let steps = self.steps_at(dt);
-        if !(steps <= MAX_STEPS) {
+        if steps.is_nan() || steps > MAX_STEPS {
             return match limit {
                 crate::parameters::TimeStepLimit::Fixed => fail(
                     "solver.time_step",

@@ -12,6 +12,8 @@ use proptest::strategy::ValueTree;
 use proptest::test_runner::Config;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
 use talus::{Scene, Simulation};
 
 /// The scenes mutated: every shipped one and the tests' granular gate.
@@ -247,5 +249,226 @@ fn the_mutants_reach_set_up_and_stepping() {
     assert!(
         reached[0] >= cases / 5 && reached[1] >= cases / 10 && reached[2] >= cases / 20,
         "{reached:?}"
+    );
+}
+
+/// The values every numeric field of a scene is set to through `--set`: zero, the smallest
+/// subnormal, tiny and huge magnitudes, negative ones, u32's largest (for the counts), and
+/// NaN and the infinities, which are not JSON: `--set` reads them as strings, which a number
+/// field refuses.
+const OVERRIDE_VALUES: [&str; 10] = [
+    "0",
+    "5e-324",
+    "1e-300",
+    "1e300",
+    "-1",
+    "-1e300",
+    "4294967295",
+    "NaN",
+    "inf",
+    "-inf",
+];
+
+/// A case that passes validation and set-up takes at most this many steps...
+const CASE_STEPS: u64 = 5;
+/// ...and starts no step after this much wall time (set-up included).
+const CASE_TIME: Duration = Duration::from_secs(1);
+/// A case neither refused nor past its first step (or its budget) by then hangs: the test
+/// fails. Generous, as the machine may be shared.
+const CASE_HANG: Duration = Duration::from_secs(20);
+
+/// The scenes whose fields are overridden: every shipped one and the tests' granular gate.
+fn override_seeds() -> Vec<(String, Scene)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut paths: Vec<_> = std::fs::read_dir(root.join("scenes"))
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| path.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    paths.sort();
+    paths.push(root.join("tests/data/granular_gate.ron"));
+    paths
+        .into_iter()
+        .map(|path| {
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            (name, Scene::load(&path).unwrap())
+        })
+        .collect()
+}
+
+/// The `--set` paths of every number in the scene's JSON tree (the tree `--set` edits), so
+/// that a field added to the schema is fuzzed without a change here. Only fields the scene
+/// has: an absent option (`null`) has no number to replace.
+fn numeric_paths(scene: &Scene) -> Vec<String> {
+    fn walk(node: &serde_json::Value, path: &str, found: &mut Vec<String>) {
+        let join = |key: &str| match path {
+            "" => key.to_string(),
+            _ => format!("{path}.{key}"),
+        };
+        match node {
+            serde_json::Value::Number(_) => found.push(path.to_string()),
+            serde_json::Value::Array(items) => {
+                for (k, item) in items.iter().enumerate() {
+                    walk(item, &join(&k.to_string()), found);
+                }
+            }
+            serde_json::Value::Object(map) => {
+                for (key, value) in map {
+                    walk(value, &join(key), found);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut found = Vec::new();
+    walk(&serde_json::to_value(scene).unwrap(), "", &mut found);
+    found
+}
+
+/// How one override ended.
+#[derive(Debug, PartialEq)]
+enum Outcome {
+    /// `--set` or the set-up refused it.
+    Refused,
+    /// Built and stepped this many times (the last may have halted the run).
+    Stepped(u64),
+}
+
+/// What a case's worker says: a step is done, or the case is.
+enum Progress {
+    Step,
+    Done(Outcome),
+}
+
+/// Applies `set` to `scene` as `talus run --set` does, then builds, records into `recording`
+/// and steps the result within the case's budget.
+fn run_override(scene: &Scene, set: &str, recording: &Path, progress: &mpsc::Sender<Progress>) -> Outcome {
+    let Ok(scene) = scene.with_overrides(&[set.to_string()]) else {
+        return Outcome::Refused;
+    };
+    let started = Instant::now();
+    let Ok(mut sim) = Simulation::new(&scene) else {
+        return Outcome::Refused;
+    };
+    let recorder =
+        talus::recording::Recorder::create(recording, &scene.name, &scene.to_ron(), sim.point_fields())
+            .expect("the recording can be created");
+    sim.start_recording(recorder, scene.output_interval);
+    let mut steps = 0;
+    while steps < CASE_STEPS && started.elapsed() < CASE_TIME {
+        let halted = sim.step().is_err();
+        steps += 1;
+        let _ = progress.send(Progress::Step);
+        if halted {
+            break;
+        }
+    }
+    sim.record_final_frame();
+    let _ = sim.finish_recording();
+    Outcome::Stepped(steps)
+}
+
+/// Runs one case in a worker thread; panics (failing the test) if talus panicked in it or
+/// it neither was refused nor took a step within [`CASE_HANG`].
+fn override_case(scene: &Scene, label: &str, set: &str, recording: &Path) -> Outcome {
+    let (send, receive) = mpsc::channel();
+    let worker = {
+        let (scene, set, recording) = (scene.clone(), set.to_string(), recording.to_path_buf());
+        std::thread::spawn(move || {
+            let outcome = run_override(&scene, &set, &recording, &send);
+            let _ = send.send(Progress::Done(outcome));
+        })
+    };
+    loop {
+        match receive.recv_timeout(CASE_HANG) {
+            Ok(Progress::Step) => {}
+            Ok(Progress::Done(outcome)) => {
+                worker.join().unwrap();
+                return outcome;
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                // The worker is left running: the test process ends with the failure.
+                panic!("{label} --set {set}: neither refused nor stepped within {CASE_HANG:?}: a hang")
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                let payload = worker.join().unwrap_err();
+                let message = payload
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default();
+                panic!("{label} --set {set}: talus panicked: {message}")
+            }
+        }
+    }
+}
+
+/// Wall time (s) the stepped cases of `extreme_overrides_of_every_number_are_refused_or_run`
+/// may take together; `TALUS_FUZZ_BUDGET_S=3600` runs them all (some minutes on 2 cores).
+fn override_budget() -> Duration {
+    let seconds = std::env::var("TALUS_FUZZ_BUDGET_S")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(25.0);
+    Duration::from_secs_f64(seconds)
+}
+
+#[test]
+fn extreme_overrides_of_every_number_are_refused_or_run() {
+    // Every number of every seed scene, set to each extreme value: a case is refused, or it
+    // builds, records and takes steps (CASE_STEPS or CASE_TIME, whichever first) without a
+    // panic and without hanging. Every case is validated (cheap); the cases that pass are
+    // built and stepped in a fixed pseudo-random order until the budget is spent.
+    use std::hash::{Hash, Hasher};
+    let started = Instant::now();
+    let recording = std::env::temp_dir().join(format!("talus-fuzz-overrides-{}.mcap", std::process::id()));
+    let seeds = override_seeds();
+    let mut cases = Vec::new();
+    for (s, (_, scene)) in seeds.iter().enumerate() {
+        for path in numeric_paths(scene) {
+            for value in OVERRIDE_VALUES {
+                cases.push((s, format!("{path}={value}")));
+            }
+        }
+    }
+    let key = |case: &(usize, String)| {
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        case.hash(&mut hasher);
+        hasher.finish()
+    };
+    cases.sort_by_key(key);
+    let budget = override_budget();
+    let (mut refused, mut ran, mut validated, mut steps) = (0, 0, 0, 0);
+    for (s, set) in &cases {
+        let (label, scene) = &seeds[*s];
+        if scene.with_overrides(std::slice::from_ref(set)).is_err() {
+            refused += 1;
+            continue;
+        }
+        if started.elapsed() > budget {
+            // Past the budget: validated only.
+            validated += 1;
+            continue;
+        }
+        match override_case(scene, label, set, &recording) {
+            Outcome::Refused => refused += 1,
+            Outcome::Stepped(n) => {
+                ran += 1;
+                steps += n;
+            }
+        }
+    }
+    let _ = std::fs::remove_file(&recording);
+    println!(
+        "{} cases ({} seeds, {} values): {refused} refused, {ran} built and stepped ({steps} steps), {validated} only validated (past the {budget:?} budget), in {:.1} s",
+        cases.len(),
+        seeds.len(),
+        OVERRIDE_VALUES.len(),
+        started.elapsed().as_secs_f64()
+    );
+    assert!(
+        cases.len() >= 1000 && ran >= 50,
+        "{} cases, {ran} run",
+        cases.len()
     );
 }
