@@ -7,16 +7,17 @@
 //! corrector); its reach adds a skin that covers a step's displacement, which the time-step
 //! control bounds (see `systems/time/time_step.rs`). A second build costs one counting sort
 //! (17-21 ns a particle); a skin of DL / 2 on every query had cost (4.5 / 4)^2 = 1.27
-//! times the candidates in each of the four support passes (README, performance).
+//! times the candidates in each of the four support passes (docs/performance.md, "Where the
+//! time goes").
 //! Cells are a third of r_e wide, and a query visits, row by row, only the cells that meet
 //! the disc of the reach around the particle: 1.46 times the disc's area on average, against
-//! 2.86 times for a 3 x 3 block of reach-wide cells (measured: README, performance).
+//! 2.86 times for a 3 x 3 block of reach-wide cells (measured on `talus bench`).
 //! The support passes whose pair terms are symmetric or antisymmetric in i and j (strain
 //! rate, explicit stress term, continuity density, Hamiltonian pressure force) evaluate
 //! each pair once, by its lower particle in cell order, and add its terms to both
 //! (`sum_over_pairs`): half the kernel evaluations, deterministic for any thread count
 //! (bands of rows r_e high, even ones then odd ones in parallel; a fixed order of every
-//! sum's terms). Measured: the step about a quarter faster (README, performance).
+//! sum's terms). Measured on `talus bench`: the step about a quarter faster.
 //! A row's cells are one contiguous range of the sorted entries. Along a periodic x axis the
 //! cells wrap and the neighbour's offset is shifted by the period (minimum image); positions
 //! must lie within the period when the grid is built (the periodic wrap runs before each
@@ -195,7 +196,7 @@ impl NeighbourGrid {
     /// term carries a kernel factor (zero from r_e on), so that the extra terms add exact
     /// zeros and the sums are bit for bit those over the neighbours. It skips the distance
     /// test, a branch that mispredicts on about a third of the candidates: measured on the
-    /// bench, the number density 24 % faster (README, performance).
+    /// bench, the number density 24 % faster.
     #[inline(always)]
     pub fn for_each_candidate(
         &self,

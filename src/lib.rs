@@ -1,7 +1,7 @@
 //! Talus: dense granular flows (and water) with the weakly-compressible Moving Particle
 //! Semi-implicit method (WC-MPS) and the mu(I) rheology, in 2D, on `bevy_ecs`.
 //!
-//! The model is stated in `shared/physics.md`; the step's stages are listed in
+//! The model is stated in `docs/physics.md`; the step's stages are listed in
 //! [`schedule`]; each system lives in its own file under `systems/`.
 
 pub mod analytical;

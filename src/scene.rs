@@ -195,8 +195,8 @@ pub enum Probe {
         /// Depth (m) of the final deposit at its measured fronts: the summary also gives the
         /// fronts where the deposit is at least this deep (the outer edges of the outermost
         /// surface bins, 2 DL wide, that deep), a runout that converges with the particle
-        /// spacing where the extreme particle's does not (README, column collapse). Two grain
-        /// diameters is a natural choice. Default: none.
+        /// spacing where the extreme particle's does not. Two grain diameters is a natural
+        /// choice. Default: none.
         #[serde(default)]
         front_depth: Option<f64>,
     },
@@ -759,7 +759,7 @@ impl Default for Solver {
 /// How c0 is chosen. A flow at speed u compresses by about (u / c0)^2, so 10 U_max keeps it
 /// near the weakly compressible bound of 1 %; an impact at speed u (grains striking a wall
 /// or grains at rest) compresses by about u / c0, the water hammer, and needs c0 of about
-/// 100 u for that bound, at ten times the steps (README, Status: what c0 buys).
+/// 100 u for that bound, at ten times the steps (docs/physics.md, "Equation of state").
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub enum SoundSpeed {
     /// c0 = 10 U_max with U_max = sqrt(2 g h), h the height span of the material.
@@ -813,7 +813,8 @@ pub enum PressureSplitting {
     /// The thesis's eq. 3-6: the predictor without pressure, the corrector with all of it.
     /// An implicit stress term then resists gravity's increment g dt against the walls and
     /// carries part of the weight: a layer at 19 deg had 6-8 % less pressure than its weight
-    /// and crept at 100 times its viscosity cap's rate (README, Status).
+    /// and crept at 100 times its viscosity cap's rate (docs/physics.md, "Continuum and time
+    /// splitting").
     NonIncremental,
 }
 

@@ -61,7 +61,7 @@ fn speeds(sim: &Simulation) -> (f64, f64) {
 
 /// The shipped layer (H/DL = 15, the pair-sum pressure gradient) against Bagnold's profile
 /// and eq. 21, averaged over 2.5-3 s. Measured: velocity 3.3 % (relative L2), p 1.4 %,
-/// tau 3.9 %, mu within 0.011; with the Hamiltonian form tau was 6.4 % off (README, Status).
+/// tau 3.9 %, mu within 0.011; with the Hamiltonian form tau was 6.4 % off.
 #[test]
 fn layer_at_24_5_degrees_reaches_bagnolds_profile() {
     let scene = chute(24.5, 15.0, 2.5, 3.0);
@@ -189,7 +189,7 @@ fn layer_at_19_degrees_stays_at_rest() {
 /// implicit stress term keeps the thesis's step) that is 2.0e-5 m/s, 5e-5 of the 24.5 deg
 /// layer's surface speed. From 1 s to 10 s no particle may move faster than 1.5 times it.
 /// With the thesis's non-incremental splitting the layer crept at 100 times the cap's rate
-/// (README, Status; `PressureSplitting`).
+/// (docs/physics.md, "Continuum and time splitting"; `PressureSplitting`).
 #[test]
 fn layer_at_19_degrees_stays_at_rest_for_ten_seconds_at_five_spacings_deep() {
     let scene = regularised(
@@ -438,7 +438,7 @@ fn regularised_layers_at_19_degrees_creep_as_the_cap_allows() {
 /// Gray's layer creeps at its own rate instead: Bagnold's profile (eq. 22) at I = 3.3e-4,
 /// 1.3e-3 m/s at the surface. The reference (eq. 20) keeps the cap's creep.
 #[test]
-#[ignore = "target not met: at eta_max = 5000 Pa s over 1-2 s Barker & Gray's layer moved at 2.19e-3 m/s, 1.7 times its Bagnold creep (the reference 4.37e-4 m/s, 1.08 times its cap's creep: met) (README, Status)"]
+#[ignore = "target not met: at eta_max = 5000 Pa s over 1-2 s Barker & Gray's layer moved at 2.19e-3 m/s, 1.7 times its Bagnold creep (the reference 4.37e-4 m/s, 1.08 times its cap's creep: met)"]
 fn barker_gray_layer_at_19_degrees_creeps_without_a_yield() {
     let cap = 5000.0;
     let reference = regularised(

@@ -236,7 +236,7 @@ fn face_slope(probe: &Runout, low: f64, high: f64) -> f64 {
 /// 0.302, runout 4.013, H 0.996 L_0. A bed that holds the grains by the viscosity cap instead
 /// of their friction breaks these bounds: on `WallModel::Extrapolated` at L_0 / DL = 16,
 /// against a free-slip back wall, the runouts at 3 tau_c were 0.26 (a = 0.5) and 0.88
-/// (a = 1), short of 0.605 and 1.200 (README, column collapse).
+/// (a = 1), short of 0.605 and 1.200.
 #[test]
 fn deposits_at_rest_are_no_steeper_than_their_friction_holds() {
     let slope = glass_beads_slope_at_rest();
@@ -270,17 +270,17 @@ fn deposits_at_rest_are_no_steeper_than_their_friction_holds() {
     }
 }
 
-/// The runout table of README, column collapse: (L - L_0) / L_0 and H / L_0 at 5 tau_c,
-/// tau_c = sqrt(H_0 / g), against the final values of Lube et al. 2005, for a = 0.5 to 6, at
-/// L_0 / DL = 32 (within 0.06 L_0 of the 64 spacings' 2 d fronts at a = 0.5 to 2: README)
-/// on the walls of the material's shear (`WallModel::ExtrapolatedShear`, whose bed holds
-/// mu(I) of the basal shear: the bottom-pressure probe), against a no-slip back wall and
-/// one of Coulomb friction mu_w = 0.2; the runout of the extreme particle and where the
-/// deposit is 1 d and 2 d deep (an experiment sees the front where the deposit is a grain or
-/// a few grains deep). And its plot, the README's scenes/images/runout_against_aspect_ratio.png,
-/// with the bounds of any deposit at rest of glass beads (`DepositBounds`).
+/// The runout table: (L - L_0) / L_0 and H / L_0 at 5 tau_c, tau_c = sqrt(H_0 / g), against
+/// the final values of Lube et al. 2005, for a = 0.5 to 6, at L_0 / DL = 32 (within 0.06 L_0
+/// of the 64 spacings' 2 d fronts at a = 0.5 to 2) on the walls of the material's shear
+/// (`WallModel::ExtrapolatedShear`, whose bed holds mu(I) of the basal shear: the
+/// bottom-pressure probe), against a no-slip back wall and one of Coulomb friction
+/// mu_w = 0.2; the runout of the extreme particle and where the deposit is 1 d and 2 d deep (an
+/// experiment sees the front where the deposit is a grain or a few grains deep). And its
+/// plot, scenes/images/runout_against_aspect_ratio.png, with the bounds of any deposit at
+/// rest of glass beads (`DepositBounds`).
 #[test]
-#[ignore = "measurement: about 32 minutes on 2 cores; prints the tables, draws the README's plot"]
+#[ignore = "measurement: about 32 minutes on 2 cores; prints the tables, draws scenes/images/runout_against_aspect_ratio.png"]
 fn runout_against_aspect_ratio() {
     let lube_height = |a: f64| if a < 1.15 { a } else { a.powf(0.4) };
     let (mut runouts, mut heights) = (Vec::new(), Vec::new());
@@ -377,7 +377,7 @@ fn runout_against_aspect_ratio() {
 /// DL = 1.25 to 0.625 mm must be smaller than from 2.5 to 1.25 mm. a = 2 is printed beside
 /// them at two spacings (the third would take 15 minutes on its own).
 #[test]
-#[ignore = "measurement, and not met since the incremental pressure splitting: at a = 1 the 2 d front moved 0.06, then 0.16 L_0 (README, column collapse, Against resolution; 19 minutes on 2 cores)"]
+#[ignore = "measurement, and not met since the incremental pressure splitting: at a = 1 the 2 d front moved 0.06, then 0.16 L_0 (19 minutes on 2 cores)"]
 fn runout_against_resolution() {
     println!(
         "| a | DL (mm) | L_0 / DL | extreme particle: (L - L_0) / L_0 | where h >= 2 d | Lube 2005 | H / L_0 | stops at (s) |"

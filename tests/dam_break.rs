@@ -47,7 +47,7 @@ fn run(spacing: Option<f64>) -> Report {
             packing = packing.max(summation[i] / n0 - 1.0);
         }
         let error = (front / column - z_exp) / z_exp;
-        // With the continuity density, n* says how closely the particles pack (README).
+        // With the continuity density, n* says how closely the particles pack.
         println!(
             "T = {t_exp:.3}: Z = {:.3} (experiment {z_exp:.3}), error {:+.1} %, compression {:.2} %, n*/n0 - 1 up to {:.2} %",
             front / column,
@@ -78,7 +78,7 @@ fn surge_stays_in_the_tank_and_weakly_compressible() {
 }
 
 #[test]
-#[ignore = "target not met: the front runs 13-17 % ahead of Martin & Moyce (README, Status)"]
+#[ignore = "target not met: the front runs 13-17 % ahead of Martin & Moyce"]
 fn surge_front_follows_martin_and_moyce_within_ten_percent() {
     let report = run(None);
     let worst = report.front_errors.iter().fold(0.0f64, |w, e| w.max(e.abs()));

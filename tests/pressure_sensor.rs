@@ -106,9 +106,9 @@ fn a_wall_sensor_at_mid_depth_reads_the_hydrostatic_pressure() {
         );
         // Measured (DL = 0.01 m, H = 10 DL, 21 readings from 2 to 3 s): means 1.0 % (point)
         // and 1.2 % (segment) above rho g (H - y), worst 1.5 % and 1.6 %. The particles'
-        // own pressure is within about 1 % of hydrostatic below 3 DL (README, Status); 3 %
-        // leaves room for the packing's noise and fails on a sensor read one DL off its
-        // height (20 % of rho g (H - y) here) or a wrong normalisation.
+        // own pressure is within about 1 % of hydrostatic below 3 DL; 3 % leaves room for
+        // the packing's noise and fails on a sensor read one DL off its height (20 % of
+        // rho g (H - y) here) or a wrong normalisation.
         assert!(
             worst < 0.03,
             "{}: worst relative error {worst} of rho g (H - y) = {expected} Pa",

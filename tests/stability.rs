@@ -5,8 +5,8 @@
 //! under the weakly compressible bound of 1 % (physics.md), and each case ends in the state
 //! it must. An impact at speed u compresses a weakly compressible medium by about u / c0 (the
 //! water hammer), where a flow compresses by (u / c0)^2: the cases whose grains strike a
-//! wall take the c0 that keeps that under 1 %, not the default 10 U_max (README, Status:
-//! what c0 buys).
+//! wall take the c0 that keeps that under 1 %, not the default 10 U_max (docs/physics.md,
+//! "Equation of state").
 
 mod watch;
 

@@ -28,7 +28,7 @@ use common::{DENSITY, HEIGHT, channel, gravity_x, l2_error};
 const YIELD_STRESS: f64 = 75.0;
 /// Papanastasiou's m (s): tau_y m = 1500 Pa s, 100 times eta_p, so the plug shears at under
 /// 1 / m = 0.05 1/s. m = 200 s gives the plug 10 times that viscosity: errors 2 to 3 times
-/// larger with the arithmetic pair mean, about the same with the harmonic (README, Status).
+/// larger with the arithmetic pair mean, about the same with the harmonic.
 const REGULARISATION: f64 = 20.0;
 /// eta_p (Pa s) of the Bingham fluid: 30 Pa s at the walls, the plug at 0.0125 m/s.
 const PLASTIC_VISCOSITY: f64 = 15.0;
@@ -226,7 +226,7 @@ fn herschel_bulkley_poiseuille_converges_to_the_power_law_plug_profile() {
     converges(&herschel_bulkley(REGULARISATION));
 }
 
-/// The README's table: both laws at h/DL = 20, 40 and 80 with m = 20 and 200 s, with each
+/// The table of errors: both laws at h/DL = 20, 40 and 80 with m = 20 and 200 s, with each
 /// pair mean.
 #[test]
 #[ignore = "measurement: cargo test --release --test yield_stress -- --ignored --nocapture"]

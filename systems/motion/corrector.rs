@@ -8,10 +8,10 @@
 //! a_p^{k-1} in u*, gravity's increment g dt is not yet held up by the pressure when the
 //! implicit stress term, stiff at eta ~ 1e3 Pa s, resists its shear against the resting
 //! walls, so the stress term carries part of the weight near a wall. Measured on the
-//! periodic layer at 19 deg, H/DL = 10, viscosity cap 1e5 Pa s (README, Status): the
-//! pressure 5.6-7.7 % below the weight over the lower eight rows, every row yielding at mu_s
-//! and creeping at 2.0e-3 m/s; incremental: within 0.5-1.5 % of the weight, mu = tan theta
-//! and 2.2e-5 m/s, the cap's own creep.
+//! periodic layer at 19 deg, H/DL = 10, viscosity cap 1e5 Pa s: the pressure 5.6-7.7 % below
+//! the weight over the lower eight rows, every row yielding at mu_s and creeping at
+//! 2.0e-3 m/s; incremental: within 0.5-1.5 % of the weight, mu = tan theta and 2.2e-5 m/s,
+//! the cap's own creep.
 //!
 //! Pressure gradient (eq. 8) at r*:
 //!   <grad p>_i = (D_m / n0) sum_j (p_j - p^_i) r_ij / |r_ij|^2 w_ij,
@@ -21,7 +21,7 @@
 //! it), so that its work is the rate of that density's energy; each particle's p / n^2 is
 //! computed once, before the pair loop, and each pair's term once
 //! (`NeighbourGrid::sum_over_pairs`: it is antisymmetric in i and j), a third cheaper than a
-//! gather per particle (README, performance). The other forms gather per particle.
+//! gather per particle (measured on `talus bench`). The other forms gather per particle.
 //!
 //! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Pressures, NumberDensities or
 //! ContinuityDensities.

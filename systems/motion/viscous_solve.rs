@@ -58,8 +58,8 @@
 //! ([`ViscousOperator::for_each_weight`], [`store_rows`]; positions and viscosities are
 //! fixed through the solve), then takes L(u^k) and every CG product from the stored rows: a
 //! sparse product, not a neighbour search with a kernel, a viscosity mean and a no-slip
-//! factor per pair (measured: README, performance). The rows cost 12 bytes per pair of a
-//! material particle, 28 in the projected form (its e_ij).
+//! factor per pair (measured: docs/performance.md, "Current figures"). The rows cost 12
+//! bytes per pair of a material particle, 28 in the projected form (its e_ij).
 //!
 //! Backward Euler in the stress term, eta lagged from the stress stage (one Picard
 //! linearisation per step):
@@ -250,7 +250,8 @@ impl<'a> ViscousOperator<'a> {
     /// `NeighbourGrid::pair_sum`): between material particles W_ij = W_ji and e_ji = -e_ij, so
     /// the pair gives opposite terms to the two; a boundary particle takes part where it has a
     /// material candidate (by the running count `material_counts`), its own sum unused.
-    /// Measured on `talus bench`: README, performance.
+    /// The passes that sum once a pair, and what `talus bench` measures of them:
+    /// docs/performance.md.
     pub fn pair_sums(&self, v: &[DVec2], material_counts: &[u32], sums: &mut [DVec2]) {
         let (grid, kinds, positions) = (self.grid, self.kinds, self.positions);
         let material = |i: usize| kinds[i] == Kind::Material;

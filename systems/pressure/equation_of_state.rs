@@ -17,9 +17,9 @@
 //! sweep. With the Hamiltonian pressure force every boundary particle takes the pressure of
 //! its own density instead: the walls' pressure is then part of the same potential energy
 //! as the material's, so walls do no net work on a fluid at rest (a copied pressure is not
-//! derivable from a potential and keeps feeding spurious motion near walls: README,
-//! Status). With `walls: Extrapolated` the boundary pressures written here are replaced by
-//! the material's, extrapolated (`wall_pressure.rs`, the next system of the stage).
+//! derivable from a potential and keeps feeding spurious motion near walls). With
+//! `walls: Extrapolated` the boundary pressures written here are replaced by the material's,
+//! extrapolated (`wall_pressure.rs`, the next system of the stage).
 //!
 //! Reads: SolverParameters, Kinds, NumberDensities, ContinuityDensities (with the continuity
 //! density), FreeSurface, WallParents (when walls exist and ghosts copy them).

@@ -36,16 +36,17 @@
 //! Both sums are taken once a pair (`NeighbourGrid::sum_over_pairs`): C_i's term is
 //! symmetric in i and j, and so is the shear term between material particles, (u_i - u_j)
 //! (x) r_ji = (u_j - u_i) (x) r_ij; with a boundary particle each side takes its own view
-//! of the velocity difference. The step is a quarter faster than with a gather per
-//! particle (README, performance).
+//! of the velocity difference. Measured on `talus bench`: the step a quarter faster than
+//! with a gather per particle.
 //!
 //! A boundary particle none of whose candidates moves (nor itself) has a zero strain rate,
 //! and one without material candidates a zero Shepard mean: either is set so without its
 //! sum, found by a running count of the moving (or material) particles in cell order
 //! (`NeighbourGrid::count_flagged`); only the particles with a particle that needs a
 //! strain rate among their candidates evaluate their pairs, so the still parts of the walls
-//! cost a query each. Measured on the shipped column collapse (57 % of its particles in the
-//! walls): README, performance.
+//! cost a query each. This matters most where walls are most of the particles, as in the
+//! shipped column collapse (57 % of its particles in the walls; docs/performance.md, "Where
+//! the time goes").
 //!
 //! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, WallOffsets,
 //! WallFrictions and WallGrips (if the scene has a wall that is not no-slip, one of Coulomb
