@@ -298,6 +298,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let resolved = scene.to_ron();
     if let Some(until) = args.until {
         scene.end_time = positive("--until", until)?;
+        within_bounds(&scene)?;
     }
     let checkpoint_every = args
         .checkpoint_every
@@ -339,6 +340,7 @@ fn resume(args: ResumeArgs) -> Result<(), Failure> {
         Some(until) => positive("--until", until)?,
         None => checkpoint.end_time,
     };
+    within_bounds(&scene)?;
     if scene.end_time <= checkpoint.time() {
         return Err(Failure::Other(format!(
             "the checkpoint is at t = {} s, at or past the end time {} s: pass --until to go further",
@@ -474,6 +476,14 @@ fn validate(args: ValidateArgs) -> Result<(), Failure> {
         args.report.display()
     );
     Ok(())
+}
+
+/// Whether a run to the end `--until` set can finish (the scene's own end was checked with
+/// the scene).
+fn within_bounds(scene: &Scene) -> Result<(), Failure> {
+    scene.check_run_length().map_err(|(field, message)| {
+        Failure::Other(format!("--until {:e}: {field}: {message}", scene.end_time))
+    })
 }
 
 /// A command-line time that must be positive and finite.

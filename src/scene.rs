@@ -1199,6 +1199,44 @@ impl Scene {
         self.end_time / dt
     }
 
+    /// Whether a run to `end_time` can finish: at most `MAX_FRAMES` frames and `MAX_STEPS`
+    /// steps at the largest step the scene can take. Checked by the scene's validation, and
+    /// again for a run that `--until` takes to another end. The offending field and why.
+    pub fn check_run_length(&self) -> Result<(), (String, String)> {
+        let fail = |field: &str, message: String| Err((field.to_string(), message));
+        let frames = self.end_time / self.output_interval;
+        if frames > MAX_FRAMES {
+            return fail(
+                "output_interval",
+                format!(
+                    "must leave at most {MAX_FRAMES:e} frames over end_time = {} s, got {:e} ({frames:.0e} frames)",
+                    self.end_time, self.output_interval
+                ),
+            );
+        }
+        let (dt, limit) = self.largest_time_step();
+        let steps = self.steps_at(dt);
+        if steps.is_nan() || steps > MAX_STEPS {
+            return match limit {
+                crate::parameters::TimeStepLimit::Fixed => fail(
+                    "solver.time_step",
+                    format!(
+                        "the run takes {steps:.3e} steps of dt = {dt:.3e} s over end_time = {} s, more than the {MAX_STEPS:e} a run may take",
+                        self.end_time
+                    ),
+                ),
+                _ => fail(
+                    "end_time",
+                    format!(
+                        "the run takes at least {steps:.3e} steps of at most dt = {dt:.3e} s (the {limit} limit) over end_time = {} s, more than the {MAX_STEPS:e} a run may take",
+                        self.end_time
+                    ),
+                ),
+            };
+        }
+        Ok(())
+    }
+
     /// Checks physical and numerical ranges. Returns the offending field's path and why.
     fn validate(&self) -> Result<(), (String, String)> {
         let fail = |field: &str, message: String| Err((field.to_string(), message));
@@ -1453,16 +1491,6 @@ impl Scene {
             return fail(
                 "output_interval",
                 format!("must be > 0 s, got {}", self.output_interval),
-            );
-        }
-        let frames = self.end_time / self.output_interval;
-        if frames > MAX_FRAMES {
-            return fail(
-                "output_interval",
-                format!(
-                    "must leave at most {MAX_FRAMES:e} frames over end_time = {} s, got {:e} ({frames:.0e} frames)",
-                    self.end_time, self.output_interval
-                ),
             );
         }
         for (k, probe) in self.probes.iter().enumerate() {
@@ -1757,26 +1785,7 @@ impl Scene {
         }
         // Last: the step limits read the resolved solver constants, which need every field
         // above in range.
-        let (dt, limit) = self.largest_time_step();
-        let steps = self.steps_at(dt);
-        if steps.is_nan() || steps > MAX_STEPS {
-            return match limit {
-                crate::parameters::TimeStepLimit::Fixed => fail(
-                    "solver.time_step",
-                    format!(
-                        "the run takes {steps:.3e} steps of dt = {dt:.3e} s over end_time = {} s, more than the {MAX_STEPS:e} a run may take",
-                        self.end_time
-                    ),
-                ),
-                _ => fail(
-                    "end_time",
-                    format!(
-                        "the run takes at least {steps:.3e} steps of at most dt = {dt:.3e} s (the {limit} limit) over end_time = {} s, more than the {MAX_STEPS:e} a run may take",
-                        self.end_time
-                    ),
-                ),
-            };
-        }
+        self.check_run_length()?;
         self.validate_reference()
     }
 }

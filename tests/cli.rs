@@ -88,6 +88,27 @@ fn a_scene_that_cannot_be_built_leaves_no_output_folder() {
     assert!(!out.exists(), "no output folder for a scene that was refused");
 }
 
+/// `--until` takes a run to another end than the scene's, so it is bounded as `end_time` is:
+/// a run to 1e300 s would never finish.
+#[test]
+fn a_run_until_an_end_it_cannot_reach_is_refused_before_it_starts() {
+    let out = scratch("until");
+    let started = std::time::Instant::now();
+    let run = talus(&[
+        "run",
+        "scenes/chute_periodic.ron",
+        "--until",
+        "1e300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = text(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("--until 1e300: output_interval"), "{stderr}");
+    assert!(started.elapsed().as_secs_f64() < 20.0, "refused at once");
+    assert!(!out.exists(), "no output folder for a run that was refused");
+}
+
 #[test]
 fn check_warns_of_a_thin_layer_and_a_slow_speed_of_sound_but_accepts_them() {
     let dir = scratch("suspect");

@@ -110,7 +110,7 @@ pub const CHUTE: Case = Case {
     length_tier: Length::Full,
     prepare: periodic_strip,
     measure: bagnold,
-    panels: |_| Ok(Vec::new()),
+    panels: bagnold_panels,
     notes: "The shipped scene's layer, 16 DL along the slope at every resolution, averaged over the whole period from 2.5 s to 3 s. The bands of p, tau and mu hold below the top two particle layers; the velocity's relative L2 error is over the lower 80 % of the depth.",
 };
 
@@ -148,7 +148,7 @@ fn bagnold(context: &Context, sim: &Simulation) -> Result<Measured, String> {
     if profiles.is_empty() {
         return Err("the scene has no DepthProfile probe".into());
     }
-    let mut metrics = Vec::new();
+    let (mut metrics, mut curves) = (Vec::new(), Vec::new());
     for samples in profiles {
         let at = if profiles.len() > 1 {
             format!(", {}", samples.spec.name)
@@ -157,8 +157,19 @@ fn bagnold(context: &Context, sim: &Simulation) -> Result<Measured, String> {
         };
         let layer = uniform_layer(context.scene, samples)
             .ok_or_else(|| format!("{}: no uniform layer", samples.spec.name))?;
-        let errors = layer_errors(&rows(samples), &layer, context.scene.particle_spacing)
+        let rows = rows(samples);
+        let errors = layer_errors(&rows, &layer, context.scene.particle_spacing)
             .ok_or("the slope gives no steady layer")?;
+        let surface = layer
+            .velocity(layer.depth)
+            .ok_or("the slope gives no steady layer")?;
+        curves.push(Curve {
+            panel: samples.spec.name.clone(),
+            points: (rows.iter())
+                .filter(|r| r.y <= layer.depth)
+                .map(|r| (r.u / surface, r.y / layer.depth))
+                .collect(),
+        });
         metrics.extend([
             Metric::relative(format!("velocity L2{at}"), errors.velocity_l2, 0.05),
             Metric::relative(format!("p, worst{at}"), errors.pressure_max, 0.05),
@@ -172,10 +183,27 @@ fn bagnold(context: &Context, sim: &Simulation) -> Result<Measured, String> {
             },
         ]);
     }
-    Ok(Measured {
-        metrics,
-        curves: Vec::new(),
-    })
+    Ok(Measured { metrics, curves })
+}
+
+/// Bagnold's profile, u / u(H) = 1 - (1 - y / H)^(3/2), beside each depth profile's.
+fn bagnold_panels(context: &Context) -> Result<Vec<Panel>, String> {
+    let shape: Vec<(f64, f64)> = (0..=50)
+        .map(|k| {
+            let eta = k as f64 / 50.0;
+            (1.0 - (1.0 - eta).powf(1.5), eta)
+        })
+        .collect();
+    Ok((context.scene.probes.iter())
+        .filter(|p| matches!(p, Probe::DepthProfile { .. }))
+        .map(|p| Panel {
+            key: p.name().to_string(),
+            horizontal: "u / u_Bagnold(H)".into(),
+            vertical: "y / H".into(),
+            label: "Bagnold".into(),
+            reference: shape.clone(),
+        })
+        .collect())
 }
 
 pub const CHUTE_RESERVOIR: Case = Case {
@@ -192,6 +220,6 @@ pub const CHUTE_RESERVOIR: Case = Case {
     length_tier: Length::Long,
     prepare: |_, _| Ok(()),
     measure: bagnold,
-    panels: |_| Ok(Vec::new()),
+    panels: bagnold_panels,
     notes: "The longer tier, run by naming it (`talus validate chute_reservoir`): the shipped scene to 5 s, its depth profiles at x = 0.7 m from 3.9 s to 4.1 s and from 4.9 s to 5 s.",
 };
