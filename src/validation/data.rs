@@ -87,6 +87,10 @@ impl Table {
     }
 }
 
+/// The widest run of bins without a surface particle that a run's surface bridges
+/// ([`Profile::from_surface_bins`]).
+pub const MAX_GAP: usize = 2;
+
 /// A surface h(x) on bins of one width: `heights[k]` is the height over the bin centred at
 /// `centres[k]` (0 where there is no material).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -107,6 +111,29 @@ impl Profile {
                 .collect(),
             bin,
         }
+    }
+
+    /// A profile of a run's surface bins, `bin` wide from `left`, as the surface probes hold
+    /// them: NaN where no free-surface particle lies in a bin. A gap of at most
+    /// `MAX_GAP` bins between two bins with a surface lies inside the material (its top
+    /// particles are not tagged free surface there) and takes the line between them; any
+    /// other bin holds no material.
+    pub fn from_surface_bins(left: f64, bin: f64, heights: &[f64]) -> Profile {
+        let mut filled: Vec<f64> = heights.to_vec();
+        let known: Vec<usize> = (0..heights.len()).filter(|&k| heights[k].is_finite()).collect();
+        for pair in known.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            if b - a > 1 && b - a - 1 <= MAX_GAP {
+                for (k, h) in filled.iter_mut().enumerate().take(b).skip(a + 1) {
+                    let s = (k - a) as f64 / (b - a) as f64;
+                    *h = heights[a] + s * (heights[b] - heights[a]);
+                }
+            }
+        }
+        let points: Vec<(f64, f64)> = (filled.iter().enumerate())
+            .map(|(k, &h)| (left + (k as f64 + 0.5) * bin, h))
+            .collect();
+        Profile::new(&points, bin)
     }
 
     /// A profile of bins `bin` wide from centres spaced evenly: the data files' layout, whose
@@ -222,5 +249,13 @@ mod tests {
         let raised =
             Profile::from_points(&[(0.05, 1.1), (0.15, 0.6), (0.25, 0.3), (0.35, 0.15), (0.45, 0.1)]);
         assert!((raised.rms_from(&p) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_surface_bridges_a_short_gap_of_untagged_bins_but_not_a_wide_one() {
+        let nan = f64::NAN;
+        let p = Profile::from_surface_bins(0.0, 1.0, &[nan, 4.0, nan, nan, 1.0, nan, nan, nan, 2.0, nan]);
+        assert_eq!(p.heights, [0.0, 4.0, 3.0, 2.0, 1.0, 0.0, 0.0, 0.0, 2.0, 0.0]);
+        assert_eq!(p.centres[1], 1.5);
     }
 }

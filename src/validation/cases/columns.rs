@@ -86,10 +86,8 @@ fn nearest_row(scene: &mut Scene, _: &Context) -> Result<(), String> {
 /// The run's final surface (m), from its Runout probe.
 pub fn final_surface(sim: &Simulation) -> Result<Profile, String> {
     let probe = sim.runouts().first().ok_or("the scene has no Runout probe")?;
-    let points: Vec<(f64, f64)> = (probe.surface.iter().enumerate())
-        .map(|(k, h)| (probe.left + (k as f64 + 0.5) * probe.bin, h - probe.bed))
-        .collect();
-    Ok(Profile::new(&points, probe.bin))
+    let heights: Vec<f64> = probe.surface.iter().map(|h| h - probe.bed).collect();
+    Ok(Profile::from_surface_bins(probe.left, probe.bin, &heights))
 }
 
 fn grain_diameter(scene: &Scene) -> Result<f64, String> {

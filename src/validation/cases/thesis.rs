@@ -85,30 +85,27 @@ fn surface(scene: &Scene, sim: &Simulation, k: usize) -> Result<Profile, String>
     let probe = (sim.surface_profiles().iter())
         .find(|p| p.name == PROBE)
         .ok_or("the case's surface probe is missing")?;
-    let bin = 2.0 * scene.particle_spacing;
-    let heights = &probe.heights[k];
-    let centre = |b: usize| probe.left + (b as f64 + 0.5) * bin;
-    let height = |b: usize| if heights[b].is_finite() { heights[b] } else { 0.0 };
-    let n = heights.len();
+    let whole = Profile::from_surface_bins(probe.left, 2.0 * scene.particle_spacing, &probe.heights[k]);
+    let n = whole.heights.len();
     let points: Vec<(f64, f64)> = (0..n)
-        .filter(|&b| centre(b) > 0.0)
+        .filter(|&b| whole.centres[b] > 0.0)
         .map(|b| {
-            let h = if two_sided(scene) {
-                // Bin b's mirror about x = 0 (the bins are symmetric about it).
-                let mirror = (-centre(b) - probe.left) / bin - 0.5;
-                let m = mirror.round();
-                if m >= 0.0 && (m as usize) < n && (mirror - m).abs() < 1e-6 {
-                    0.5 * (height(b) + height(m as usize))
-                } else {
-                    height(b)
-                }
+            let h = whole.heights[b];
+            if !two_sided(scene) {
+                return (whole.centres[b], h);
+            }
+            // Bin b's mirror about x = 0 (the bins are symmetric about it).
+            let mirror = (-whole.centres[b] - probe.left) / whole.bin - 0.5;
+            let m = mirror.round();
+            let folded = if m >= 0.0 && (m as usize) < n && (mirror - m).abs() < 1e-6 {
+                0.5 * (h + whole.heights[m as usize])
             } else {
-                height(b)
+                h
             };
-            (centre(b), h)
+            (whole.centres[b], folded)
         })
         .collect();
-    Ok(Profile::new(&points, bin))
+    Ok(Profile::new(&points, whole.bin))
 }
 
 /// The column's initial height H_0 (m) and grain diameter d (m).
