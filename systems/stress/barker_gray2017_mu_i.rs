@@ -11,7 +11,7 @@
 //! creeps at I = A exp(-alpha / tan^2 theta). On that branch nu = mu^2 / (2 alpha) and
 //! C = nu [4 nu - 4 + 2 alpha (1 - nu / 2)^2], negative (well-posed) for alpha < 2; alpha =
 //! 1.9 is their value. The constants as implemented in OpenFOAM-muI (Jarosch, `muIreg`),
-//! whose comments cite these equations; the paper itself could not be read here.
+//! whose comments cite these equations; they are not verified against the paper's text.
 //! The viscosity mu p / |eps| still diverges as |eps| -> 0; it is capped as in
 //! `chambon2011_mu_i.rs`, eta = min(mu(I) p / |eps|, eta_max). Eq. 20's switch on mu_s p /
 //! |eps| would hide the new branch behind the cap wherever the old curve would not yield.

@@ -5,8 +5,8 @@
 //!   eta = min(mu(I) p / |eps|, eta_max),
 //! so that |tau| = min(mu(I) p, eta_max |eps|): a Newtonian fluid of viscosity eta_max below
 //! the yield, mu(I) above it, continuous across it (eq. 20 switches on mu_s p / |eps| and
-//! jumps from eta_t to mu(I) p / |eps| > eta_t there). The paper itself could not be read
-//! here: this is the form the issue states ("eta = min(mu p / |gamma_dot|, eta_max)").
+//! jumps from eta_t to mu(I) p / |eps| > eta_t there). The form is Chambon et al.'s as it
+//! is cited, eta = min(mu p / |gamma_dot|, eta_max); it is not verified against the paper.
 //! Guards as in `jop2006_mu_i.rs`: p <= 0 carries no stress; |eps| = 0 with p > 0 takes
 //! eta_max. The friction factor mu = |tau| / p and the regime follow.
 //!
