@@ -1,0 +1,688 @@
+//! The scene's checks of physical and numerical ranges, run before anything is allocated;
+//! each failure names the offending field's path and why.
+
+use super::*;
+use crate::systems::stress::barker_gray2017_mu_i::well_posed_threshold;
+
+/// The most samples a probe may take over a run (its `every` against `end_time`).
+const MAX_PROBE_SAMPLES: f64 = 1e6;
+
+/// The most frames a run may record (`end_time / output_interval`): a million frames of even
+/// a small scene fill a disk, and the adaptive step lands on each frame, so a tiny interval
+/// is also a tiny step (at 1e-300 s, a run that never left t = 0).
+const MAX_FRAMES: f64 = 1e6;
+
+/// The most time steps a scene may imply (`end_time` over the largest step it can take, see
+/// [`Scene::largest_time_step`]): 1e9 steps are days at a millisecond a step, and a step
+/// far below the clock's resolution never advances it.
+const MAX_STEPS: f64 = 1e9;
+
+/// The most particles a scene may ask for: what fits in memory at a generous 1 kB each.
+fn particle_budget() -> usize {
+    let available = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|info| {
+            info.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<usize>().ok())
+        })
+        .map(|kib| kib * 1024)
+        .unwrap_or(16 << 30);
+    available / 1024
+}
+
+impl Scene {
+    /// The reference's fields checked that need no file: a named probe that exists, lengths
+    /// that are positive.
+    fn validate_reference(&self) -> Result<(), (String, String)> {
+        match &self.reference {
+            None => Ok(()),
+            Some(Reference::Bagnold { probe }) => {
+                let names: Vec<String> = self
+                    .probes
+                    .iter()
+                    .filter_map(DepthProfileSpec::new)
+                    .map(|d| d.name)
+                    .collect();
+                if names.contains(probe) {
+                    Ok(())
+                } else {
+                    Err((
+                        "reference.probe".into(),
+                        format!(
+                            "names no depth-profile probe of the scene: got {probe:?}, they are {names:?}"
+                        ),
+                    ))
+                }
+            }
+            Some(Reference::SurgeFront {
+                column_width,
+                origin,
+                until_z,
+                ..
+            }) => {
+                if !(column_width.is_finite()
+                    && *column_width > 0.0
+                    && origin.is_finite()
+                    && until_z.is_finite()
+                    && *until_z > 0.0)
+                {
+                    Err((
+                        "reference".into(),
+                        "column_width and until_z must be > 0 and origin finite".into(),
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+
+    /// Whether a run to `end_time` can finish: at most `MAX_FRAMES` frames and `MAX_STEPS`
+    /// steps at the largest step the scene can take. Checked by the scene's validation, and
+    /// again for a run that `--until` takes to another end. The offending field and why.
+    pub fn check_run_length(&self) -> Result<(), (String, String)> {
+        let fail = |field: &str, message: String| Err((field.to_string(), message));
+        let frames = self.end_time / self.output_interval;
+        if frames > MAX_FRAMES {
+            return fail(
+                "output_interval",
+                format!(
+                    "must leave at most {MAX_FRAMES:e} frames over end_time = {} s, got {:e} ({frames:.0e} frames)",
+                    self.end_time, self.output_interval
+                ),
+            );
+        }
+        let (dt, limit) = self.largest_time_step();
+        let steps = self.steps_at(dt);
+        if steps.is_nan() || steps > MAX_STEPS {
+            return match limit {
+                crate::parameters::TimeStepLimit::Fixed => fail(
+                    "solver.time_step",
+                    format!(
+                        "the run takes {steps:.3e} steps of dt = {dt:.3e} s over end_time = {} s, more than the {MAX_STEPS:e} a run may take",
+                        self.end_time
+                    ),
+                ),
+                _ => fail(
+                    "end_time",
+                    format!(
+                        "the run takes at least {steps:.3e} steps of at most dt = {dt:.3e} s (the {limit} limit) over end_time = {} s, more than the {MAX_STEPS:e} a run may take",
+                        self.end_time
+                    ),
+                ),
+            };
+        }
+        Ok(())
+    }
+
+    /// Checks physical and numerical ranges. Returns the offending field's path and why.
+    pub(super) fn validate(&self) -> Result<(), (String, String)> {
+        let fail = |field: &str, message: String| Err((field.to_string(), message));
+        let finite_positive = |v: f64| v.is_finite() && v > 0.0;
+        let dl = self.particle_spacing;
+        if !finite_positive(dl) {
+            return fail("particle_spacing", format!("must be > 0 m, got {dl}"));
+        }
+        if !(self.support_ratio.is_finite() && self.support_ratio >= 2.0 && self.support_ratio <= 8.0) {
+            return fail(
+                "support_ratio",
+                format!("r_e / DL must lie in [2, 8], got {}", self.support_ratio),
+            );
+        }
+        if !finite_positive(self.material.density) {
+            return fail(
+                "material.density",
+                format!("must be > 0 kg/m^3, got {}", self.material.density),
+            );
+        }
+        match self.material.rheology {
+            Rheology::Inviscid => {}
+            Rheology::Newtonian { viscosity } => {
+                if !(viscosity.is_finite() && viscosity >= 0.0) {
+                    return fail(
+                        "material.rheology.viscosity",
+                        format!("must be >= 0 Pa s, got {viscosity}"),
+                    );
+                }
+            }
+            Rheology::MuI {
+                mu_s,
+                mu_2,
+                i0,
+                grain_diameter,
+                solid_fraction,
+                viscosity_cap,
+                ref regularisation,
+            } => {
+                if !(mu_s.is_finite() && mu_s > 0.0) {
+                    return fail("material.rheology.mu_s", format!("must be > 0, got {mu_s}"));
+                }
+                if !(mu_2.is_finite() && mu_2 > mu_s) {
+                    return fail(
+                        "material.rheology.mu_2",
+                        format!("must exceed mu_s = {mu_s}, got {mu_2}"),
+                    );
+                }
+                let positive = [
+                    ("i0", i0, ""),
+                    ("grain_diameter", grain_diameter, " m"),
+                    ("viscosity_cap", viscosity_cap, " Pa s"),
+                ];
+                for (name, value, unit) in positive {
+                    if !finite_positive(value) {
+                        return fail(
+                            &format!("material.rheology.{name}"),
+                            format!("must be > 0{unit}, got {value}"),
+                        );
+                    }
+                }
+                if !(solid_fraction > 0.0 && solid_fraction <= 1.0) {
+                    return fail(
+                        "material.rheology.solid_fraction",
+                        format!("must lie in (0, 1], got {solid_fraction}"),
+                    );
+                }
+                if let MuIRegularisation::BarkerGray2017 { alpha } = *regularisation {
+                    if !(alpha > 0.0 && alpha < 2.0) {
+                        return fail(
+                            "material.rheology.regularisation.alpha",
+                            format!("must lie in (0, 2), got {alpha}"),
+                        );
+                    }
+                    if well_posed_threshold(mu_s, mu_2, i0).is_none() {
+                        return fail(
+                            "material.rheology.regularisation",
+                            format!(
+                                "Jop's curve with mu_s = {mu_s}, mu_2 = {mu_2}, I0 = {i0} is nowhere well-posed: there is no I_N to regularise below"
+                            ),
+                        );
+                    }
+                }
+            }
+            Rheology::Bingham {
+                plastic_viscosity,
+                yield_stress,
+                regularisation,
+            } => {
+                if !(plastic_viscosity.is_finite() && plastic_viscosity >= 0.0) {
+                    return fail(
+                        "material.rheology.plastic_viscosity",
+                        format!("must be >= 0 Pa s, got {plastic_viscosity}"),
+                    );
+                }
+                check_yield_stress(yield_stress, regularisation)?;
+            }
+            Rheology::HerschelBulkley {
+                consistency,
+                flow_index,
+                yield_stress,
+                regularisation,
+                viscosity_cap,
+            } => {
+                for (name, value, unit) in [
+                    ("consistency", consistency, " Pa s^n"),
+                    ("flow_index", flow_index, ""),
+                    ("viscosity_cap", viscosity_cap, " Pa s"),
+                ] {
+                    if !finite_positive(value) {
+                        return fail(
+                            &format!("material.rheology.{name}"),
+                            format!("must be > 0{unit}, got {value}"),
+                        );
+                    }
+                }
+                check_yield_stress(yield_stress, regularisation)?;
+            }
+        }
+        let (min, max) = (self.domain.min, self.domain.max);
+        if ![min.0, min.1, max.0, max.1].iter().all(|v| v.is_finite()) || max.0 <= min.0 || max.1 <= min.1 {
+            return fail("domain", "max must lie above and to the right of min".into());
+        }
+        if self.periodic_x {
+            let cells = (max.0 - min.0) / dl;
+            if max.0 - min.0 < 3.0 * (self.support_radius() + 0.5 * dl) {
+                return fail(
+                    "periodic_x",
+                    "a periodic domain must be at least 3 support radii wide".into(),
+                );
+            }
+            if (cells - cells.round()).abs() > 1e-6 || (min.0 / dl - (min.0 / dl).round()).abs() > 1e-6 {
+                return fail(
+                    "periodic_x",
+                    "a periodic domain's x bounds must be multiples of particle_spacing".into(),
+                );
+            }
+        }
+        if let Some(x) = self.outlet
+            && !(x.is_finite() && x > min.0 && x < max.0)
+        {
+            return fail("outlet", format!("must lie inside the domain's x range, got {x}"));
+        }
+        if self.periodic_x && self.outlet.is_some() {
+            return fail("outlet", "a periodic domain has no open end".into());
+        }
+        if !finite_positive(self.gravity.magnitude) || !self.gravity.slope_deg.is_finite() {
+            return fail("gravity", "magnitude must be > 0 and slope_deg finite".into());
+        }
+        if self.gravity.slope_deg.abs() >= 90.0 {
+            return fail(
+                "gravity.slope_deg",
+                format!("must lie in (-90, 90), got {}", self.gravity.slope_deg),
+            );
+        }
+        let s = &self.solver;
+        if !(s.courant > 0.0 && s.courant < 1.0) {
+            return fail("solver.courant", format!("must lie in (0, 1), got {}", s.courant));
+        }
+        if !(s.viscous_number > 0.0 && s.viscous_number < 1.0) {
+            return fail(
+                "solver.viscous_number",
+                format!("must lie in (0, 1), got {}", s.viscous_number),
+            );
+        }
+        if !(s.force_number > 0.0 && s.force_number < 1.0) {
+            return fail(
+                "solver.force_number",
+                format!("must lie in (0, 1), got {}", s.force_number),
+            );
+        }
+        if !(s.free_surface_beta > 0.0 && s.free_surface_beta < 1.0) {
+            return fail(
+                "solver.free_surface_beta",
+                format!("beta must lie in (0, 1), got {}", s.free_surface_beta),
+            );
+        }
+        if !(s.tait_exponent >= 1.0 && s.tait_exponent <= 10.0) {
+            return fail(
+                "solver.tait_exponent",
+                format!("gamma must lie in [1, 10], got {}", s.tait_exponent),
+            );
+        }
+        match s.sound_speed {
+            SoundSpeed::Auto => {}
+            SoundSpeed::FromMaxSpeed(u) if finite_positive(u) => {}
+            SoundSpeed::Fixed(c) if finite_positive(c) => {}
+            _ => return fail("solver.sound_speed", "must be > 0 m/s".into()),
+        }
+        if let TimeStep::Fixed(dt) = s.time_step
+            && !finite_positive(dt)
+        {
+            return fail("solver.time_step", format!("must be > 0 s, got {dt}"));
+        }
+        if let NumberDensity::Continuity { diffusion } = s.density
+            && !(0.0..=1.0).contains(&diffusion)
+        {
+            return fail(
+                "solver.density.diffusion",
+                format!("delta must lie in [0, 1], got {diffusion}"),
+            );
+        }
+        if s.reorder_every == 0 {
+            return fail("solver.reorder_every", "must be at least 1 step".into());
+        }
+        if let Some(settling) = &s.settling {
+            // Damping past end_time is harmless (the run ends), but an infinite phase is no
+            // phase.
+            if !(settling.duration.is_finite() && settling.duration >= 0.0) {
+                return fail(
+                    "solver.settling.duration",
+                    format!("must be finite and >= 0 s, got {}", settling.duration),
+                );
+            }
+            if !finite_positive(settling.damping_time) {
+                return fail(
+                    "solver.settling.damping_time",
+                    format!("must be > 0 s, got {}", settling.damping_time),
+                );
+            }
+        }
+        if let Some(c) = &s.collision
+            && !(c.distance_ratio > 0.0 && c.distance_ratio < 1.0 && (0.0..=1.0).contains(&c.restitution))
+        {
+            return fail(
+                "solver.collision",
+                "distance_ratio must lie in (0, 1) and restitution in [0, 1]".into(),
+            );
+        }
+        if let ViscousTerm::Implicit {
+            tolerance,
+            max_iterations,
+        } = s.viscous_term
+        {
+            if !(tolerance > 0.0 && tolerance < 1.0) {
+                return fail(
+                    "solver.viscous_term.tolerance",
+                    format!("must lie in (0, 1), got {tolerance}"),
+                );
+            }
+            if max_iterations == 0 {
+                return fail(
+                    "solver.viscous_term.max_iterations",
+                    "must be at least 1 iteration".into(),
+                );
+            }
+        }
+        if !finite_positive(self.end_time) {
+            return fail("end_time", format!("must be > 0 s, got {}", self.end_time));
+        }
+        if !finite_positive(self.output_interval) {
+            return fail(
+                "output_interval",
+                format!("must be > 0 s, got {}", self.output_interval),
+            );
+        }
+        for (k, probe) in self.probes.iter().enumerate() {
+            let field = |name: &str| format!("probes[{k}].{name}");
+            let name = probe.name();
+            let safe_name = !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            if !safe_name {
+                return fail(
+                    &field("name"),
+                    format!("must be a file stem of letters, digits, '_' or '-', got {name:?}"),
+                );
+            }
+            if self.probes[..k].iter().any(|other| other.name() == name) {
+                return fail(
+                    &field("name"),
+                    format!("{name:?} is taken by an earlier probe (their files would clash)"),
+                );
+            }
+            let inside_x = |x: f64| x.is_finite() && x >= min.0 && x <= max.0;
+            let inside_y = |y: f64| y.is_finite() && y >= min.1 && y < max.1;
+            let check_bed = |bed: f64| match inside_y(bed) {
+                true => Ok(()),
+                false => fail(&field("bed"), format!("must lie inside the domain, got {bed}")),
+            };
+            let check_half_width = |half_width: f64| match half_width.is_finite() && half_width >= 0.5 * dl {
+                true => Ok(()),
+                false => fail(
+                    &field("half_width"),
+                    format!("must be at least DL / 2 = {} m, got {half_width}", 0.5 * dl),
+                ),
+            };
+            // A sampling interval must be positive and leave at most MAX_PROBE_SAMPLES samples
+            // over the run: an interval below the clock's resolution would never advance.
+            let check_every = |every: f64| match finite_positive(every)
+                && self.end_time / every <= MAX_PROBE_SAMPLES
+            {
+                true => Ok(()),
+                false => fail(
+                    &field("every"),
+                    format!(
+                        "must be > 0 s and leave at most {MAX_PROBE_SAMPLES:e} samples over end_time = {} s, got {every:e}",
+                        self.end_time
+                    ),
+                ),
+            };
+            let check_times = |times: &[f64]| {
+                let ordered = times.windows(2).all(|w| w[0] <= w[1]);
+                let within = times
+                    .iter()
+                    .all(|t| t.is_finite() && *t >= 0.0 && *t <= self.end_time);
+                match !times.is_empty() && ordered && within {
+                    true => Ok(()),
+                    false => fail(
+                        &field("times"),
+                        format!(
+                            "must be one or more times in ascending order within [0, end_time = {}] s",
+                            self.end_time
+                        ),
+                    ),
+                }
+            };
+            match probe {
+                Probe::DepthProfile { .. } => {
+                    let d = DepthProfileSpec::new(probe).expect("a depth profile");
+                    if !inside_x(d.station) {
+                        return fail(
+                            &field("station"),
+                            format!("must lie inside the domain, got {}", d.station),
+                        );
+                    }
+                    check_bed(d.bed)?;
+                    check_half_width(d.half_width)?;
+                    if !(d.start.is_finite() && d.start >= 0.0 && d.end >= d.start && d.end <= self.end_time)
+                    {
+                        return fail(
+                            &field("start"),
+                            "the window must satisfy 0 <= start <= end <= end_time".into(),
+                        );
+                    }
+                    check_every(d.every)?;
+                }
+                Probe::VerticalSection {
+                    x, half_width, times, ..
+                } => {
+                    if !inside_x(*x) {
+                        return fail(&field("x"), format!("must lie inside the domain, got {x}"));
+                    }
+                    check_half_width(*half_width)?;
+                    check_times(times)?;
+                }
+                Probe::SurfaceProfile { times, .. } => check_times(times)?,
+                Probe::BottomPressure {
+                    times, width, bed, ..
+                } => {
+                    check_times(times)?;
+                    if !(width.is_finite() && *width >= dl && *width <= max.0 - min.0) {
+                        return fail(
+                            &field("width"),
+                            format!("must lie between DL = {dl} m and the domain's width, got {width}"),
+                        );
+                    }
+                    check_bed(*bed)?;
+                }
+                Probe::Runout {
+                    every,
+                    origin,
+                    bed,
+                    stop_fraction,
+                    front_depth,
+                    ..
+                } => {
+                    check_every(*every)?;
+                    if !inside_x(*origin) {
+                        return fail(
+                            &field("origin"),
+                            format!("must lie inside the domain, got {origin}"),
+                        );
+                    }
+                    check_bed(*bed)?;
+                    if !(*stop_fraction > 0.0 && *stop_fraction < 1.0) {
+                        return fail(
+                            &field("stop_fraction"),
+                            format!("must lie in (0, 1), got {stop_fraction}"),
+                        );
+                    }
+                    if let Some(depth) = front_depth
+                        && !finite_positive(*depth)
+                    {
+                        return fail(&field("front_depth"), format!("must be > 0 m, got {depth}"));
+                    }
+                }
+                Probe::PressureSensor { from, to, every, .. } => {
+                    for (end, at) in [("from", from), ("to", to)] {
+                        let inside = at.0.is_finite()
+                            && at.1.is_finite()
+                            && (min.0..=max.0).contains(&at.0)
+                            && (min.1..=max.1).contains(&at.1);
+                        if !inside {
+                            return fail(
+                                &field(end),
+                                format!("must be a finite point inside the domain, got {at:?}"),
+                            );
+                        }
+                    }
+                    check_every(*every)?;
+                }
+                Probe::Fields {
+                    times, fields, view, ..
+                } => {
+                    check_times(times)?;
+                    if fields.is_empty() {
+                        return fail(&field("fields"), "must name one field or more".into());
+                    }
+                    for (f, &drawn) in fields.iter().enumerate() {
+                        let at = field(&format!("fields[{f}]"));
+                        if fields[..f].contains(&drawn) {
+                            return fail(
+                                &at,
+                                format!("{drawn:?} is listed twice (their images would clash)"),
+                            );
+                        }
+                        if drawn == ParticleField::Regime
+                            && !matches!(self.material.rheology, Rheology::MuI { .. })
+                        {
+                            return fail(
+                                &at,
+                                "the scene has no flow regime: Regime needs the MuI rheology".into(),
+                            );
+                        }
+                    }
+                    if let Some((lo, hi)) = view
+                        && !([lo.0, lo.1, hi.0, hi.1].iter().all(|v| v.is_finite())
+                            && hi.0 > lo.0
+                            && hi.1 > lo.1)
+                    {
+                        return fail(
+                            &field("view"),
+                            format!(
+                                "must be ((x0, y0), (x1, y1)), finite, with x1 > x0 and y1 > y0, got ({lo:?}, {hi:?})"
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        if self.blocks.is_empty() {
+            return fail("blocks", "a scene needs at least one block of material".into());
+        }
+        let inside = |p: Point| p.0 >= min.0 && p.0 <= max.0 && p.1 >= min.1 && p.1 <= max.1;
+        let mut cells = 0.0;
+        for (k, block) in self.blocks.iter().enumerate() {
+            let field = format!("blocks[{k}]");
+            let vertices = block.vertices();
+            if vertices.len() < 3 || vertices.iter().any(|p| !p.0.is_finite() || !p.1.is_finite()) {
+                return fail(&field, "a block needs at least 3 finite vertices".into());
+            }
+            if !vertices.iter().all(|&p| inside(p)) {
+                return fail(&field, "the block lies (partly) outside the domain".into());
+            }
+            let area = block.area();
+            if area < dl * dl {
+                return fail(
+                    &field,
+                    "the block holds no lattice point (area below DL^2)".into(),
+                );
+            }
+            cells += area / (dl * dl);
+        }
+        for (k, wall) in self
+            .walls
+            .iter()
+            .chain(self.gates.iter().map(|g| &g.wall))
+            .enumerate()
+        {
+            let field = if k < self.walls.len() {
+                format!("walls[{k}]")
+            } else {
+                format!("gates[{}]", k - self.walls.len())
+            };
+            if let Wall::Tank { min, max, .. } = wall
+                && !(max.0 > min.0 && max.1 > min.1)
+            {
+                return fail(
+                    &field,
+                    "a tank's max must lie above and to the right of its min".into(),
+                );
+            }
+            if let Slip::Coulomb { friction } = wall.slip()
+                && !(friction.is_finite() && friction >= 0.0)
+            {
+                return fail(
+                    &format!("{field}.slip.friction"),
+                    format!("a wall's friction coefficient must be finite and at least 0, got {friction}"),
+                );
+            }
+            let points = wall.polyline().0;
+            if points.len() < 2 || points.iter().any(|p| !p.0.is_finite() || !p.1.is_finite()) {
+                return fail(&field, "a wall needs at least 2 finite points".into());
+            }
+            let length: f64 = points
+                .windows(2)
+                .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+                .sum();
+            cells += (length / dl + 2.0 * points.len() as f64) * (self.ghost_layers() + 1) as f64;
+        }
+        for (k, gate) in self.gates.iter().enumerate() {
+            // A release after end_time is legal: the gate stays for the whole run.
+            let (name, time) = match gate.release {
+                Release::Remove { at } => ("at", at),
+                Release::Lift { start, .. } => ("start", start),
+            };
+            if !(time.is_finite() && time >= 0.0) {
+                return fail(
+                    &format!("gates[{k}].release.{name}"),
+                    format!("must be finite and >= 0 s, got {time}"),
+                );
+            }
+            if let Release::Lift { speed, .. } = gate.release
+                && !finite_positive(speed)
+            {
+                return fail(
+                    &format!("gates[{k}].release.speed"),
+                    format!("a lift speed must be > 0 m/s, got {speed}"),
+                );
+            }
+        }
+        let budget = particle_budget();
+        if cells > budget as f64 {
+            return fail(
+                "particle_spacing",
+                format!(
+                    "the scene needs about {cells:.3e} particles; this machine's memory holds at most {budget:.3e}"
+                ),
+            );
+        }
+        // The neighbour grid covers the domain and a margin of ghost_layers + 2 spacings on
+        // each side with cells of side about r_e, one u32 (4 bytes) each, indexed by u32.
+        let margin = 2.0 * (self.ghost_layers() + 2) as f64 * dl;
+        let re = self.support_radius();
+        let grid_cells = ((max.0 - min.0 + margin) / re).max(1.0) * ((max.1 - min.1 + margin) / re).max(1.0);
+        let grid_limit = (budget as f64 * 256.0).min(f64::from(u32::MAX - 1));
+        if grid_cells > grid_limit {
+            return fail(
+                "domain",
+                format!(
+                    "the neighbour grid over the domain needs about {grid_cells:.3e} cells of side r_e; at most {grid_limit:.3e} fit: shrink the domain or enlarge particle_spacing"
+                ),
+            );
+        }
+        // Last: the step limits read the resolved solver constants, which need every field
+        // above in range.
+        self.check_run_length()?;
+        self.validate_reference()
+    }
+}
+
+/// The range checks of a yield stress and its Papanastasiou exponent (Bingham and
+/// Herschel-Bulkley).
+fn check_yield_stress(yield_stress: f64, regularisation: f64) -> Result<(), (String, String)> {
+    if !(yield_stress.is_finite() && yield_stress >= 0.0) {
+        return Err((
+            "material.rheology.yield_stress".into(),
+            format!("must be >= 0 Pa, got {yield_stress}"),
+        ));
+    }
+    if !(regularisation.is_finite() && regularisation > 0.0) {
+        return Err((
+            "material.rheology.regularisation".into(),
+            format!("Papanastasiou's exponent m must be > 0 s, got {regularisation}"),
+        ));
+    }
+    Ok(())
+}
