@@ -31,9 +31,9 @@ use talus::particles::{Accelerations, Kind, Kinds, Positions, Velocities, Viscos
 use talus::scene::{NumberDensity, Rheology};
 use talus::systems::motion::viscous_solve::{self, ViscousOperator, ViscousScratch, ViscousSolver};
 use talus::systems::stress::barker_gray2017_mu_i::BarkerGrayMuIRheology;
-use talus::systems::stress::herschel_bulkley1926_papanastasiou::HerschelBulkleyRheology;
+use talus::systems::stress::herschel_bulkley1926_papanastasiou::HerschelBulkley;
 use talus::systems::stress::jop2006_mu_i::{self, MuIRheology};
-use talus::systems::stress::papanastasiou1987_bingham::BinghamRheology;
+use talus::systems::stress::papanastasiou1987_bingham::Bingham;
 use talus::systems::{motion, neighbours, pressure, stress, time};
 
 fn main() {
@@ -174,22 +174,17 @@ fn mu_i_stress_barker_gray2017(bencher: Bencher, particles: usize) {
 
 #[divan::bench(args = sizes(), sample_count = 30)]
 fn bingham_stress(bencher: Bencher, particles: usize) {
-    let law = |_: &World| BinghamRheology {
+    let law = |_: &World| Bingham {
         plastic_viscosity: 1.0,
         yield_stress: 100.0,
         regularisation: 100.0,
     };
-    bench_law(
-        bencher,
-        particles,
-        law,
-        stress::shear_rate_stress::<BinghamRheology>,
-    );
+    bench_law(bencher, particles, law, stress::shear_rate_stress::<Bingham>);
 }
 
 #[divan::bench(args = sizes(), sample_count = 30)]
 fn herschel_bulkley_stress(bencher: Bencher, particles: usize) {
-    let law = |_: &World| HerschelBulkleyRheology {
+    let law = |_: &World| HerschelBulkley {
         consistency: 1.0,
         flow_index: 0.5,
         yield_stress: 100.0,
@@ -200,7 +195,7 @@ fn herschel_bulkley_stress(bencher: Bencher, particles: usize) {
         bencher,
         particles,
         law,
-        stress::shear_rate_stress::<HerschelBulkleyRheology>,
+        stress::shear_rate_stress::<HerschelBulkley>,
     );
 }
 
@@ -221,7 +216,7 @@ fn bench_law<L: Resource, M>(
 
 #[divan::bench(args = sizes(), sample_count = 30)]
 fn newtonian_stress(bencher: Bencher, particles: usize) {
-    let law = |_: &World| stress::newtonian::NewtonianViscosity(1.0e-3);
+    let law = |_: &World| stress::newtonian::Newtonian { viscosity: 1.0e-3 };
     bench_law(bencher, particles, law, stress::newtonian::newtonian_stress);
 }
 

@@ -364,10 +364,10 @@ pub fn field_images(
 /// (physics.md, "mu(I) rheology"; `jop2006_mu_i::MuI::regime`).
 fn regime_names(rheology: &Rheology) -> [String; 3] {
     match rheology {
-        Rheology::MuI { mu_s, mu_2, .. } => [
-            format!("{}\nmu <= {mu_s:.3}", REGIMES[0]),
-            format!("{}\n{mu_s:.3} < mu < {mu_2:.3}", REGIMES[1]),
-            format!("{}\nmu >= {mu_2:.3}", REGIMES[2]),
+        Rheology::MuI(mu_i) => [
+            format!("{}\nmu <= {:.3}", REGIMES[0], mu_i.mu_s),
+            format!("{}\n{:.3} < mu < {:.3}", REGIMES[1], mu_i.mu_s, mu_i.mu_2),
+            format!("{}\nmu >= {:.3}", REGIMES[2], mu_i.mu_2),
         ],
         _ => REGIMES.map(String::from),
     }

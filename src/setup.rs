@@ -8,7 +8,8 @@
 //! lattice point over later ones, fixed walls over gates.
 
 use crate::particles::{Kind, NO_GATE};
-use crate::scene::{Point, Scene, Side};
+use crate::scene::{Point, Scene};
+use crate::systems::boundaries::solid_nearest_point;
 use glam::DVec2;
 use std::collections::BTreeMap;
 
@@ -171,62 +172,6 @@ fn lattice_points_near(points: &[Point], reach: f64, dl: f64) -> impl Iterator<I
         lattice_range(lo.1 - reach, hi.1 + reach, dl)
             .flat_map(move |j| lattice_range(lo.0 - reach, hi.0 + reach, dl).map(move |i| (i, j)))
     })
-}
-
-/// The nearest point of the polyline to `p` if `p` lies on its solid side (or on it), else
-/// `None`.
-pub fn solid_nearest_point(p: DVec2, v: &[DVec2], side: Side) -> Option<DVec2> {
-    let closed = v.len() > 2 && v[0].distance(v[v.len() - 1]) < 1e-12;
-    let solid_normal = |k: usize| {
-        let d = (v[k + 1] - v[k]).normalize_or_zero();
-        match side {
-            Side::Right => DVec2::new(d.y, -d.x),
-            Side::Left => DVec2::new(-d.y, d.x),
-        }
-    };
-    let segments = v.len() - 1;
-    // Nearest feature: (distance, segment, Some(vertex) when the nearest point is a vertex,
-    // the nearest point).
-    let mut best = (f64::INFINITY, 0usize, None::<usize>, p);
-    for k in 0..segments {
-        let (a, b) = (v[k], v[k + 1]);
-        let d = b - a;
-        let t = if d.length_squared() > 0.0 {
-            ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let nearest = a + t * d;
-        let distance = p.distance(nearest);
-        if distance < best.0 {
-            let vertex = if t <= 0.0 {
-                Some(k)
-            } else if t >= 1.0 {
-                Some(k + 1)
-            } else {
-                None
-            };
-            best = (distance, k, vertex, nearest);
-        }
-    }
-    let (distance, segment, vertex, nearest) = best;
-    let normal = match vertex {
-        None => solid_normal(segment),
-        Some(k) => {
-            // Pseudo-normal of a vertex: the sum of its segments' normals.
-            let (before, after) = if closed && (k == 0 || k == segments) {
-                (Some(segments - 1), Some(0))
-            } else {
-                (k.checked_sub(1), (k < segments).then_some(k))
-            };
-            before.map_or(DVec2::ZERO, solid_normal) + after.map_or(DVec2::ZERO, solid_normal)
-        }
-    };
-    let anchor = match vertex {
-        Some(k) => v[k],
-        None => v[segment],
-    };
-    ((p - anchor).dot(normal) >= -1e-12 * (1.0 + distance)).then_some(nearest)
 }
 
 #[cfg(test)]

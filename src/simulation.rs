@@ -22,7 +22,7 @@ use crate::systems::output::runout::{self, Runout, Runouts};
 use crate::systems::output::surface_profile::{self, SurfaceProfile, SurfaceProfiles};
 use crate::systems::output::vertical_section::{self, VerticalSection, VerticalSections};
 use crate::systems::{
-    boundaries, boundaries::gates, motion, neighbours, output, output::record, pressure, stress, time,
+    boundaries, boundaries::gates, motion, neighbours, output, output::record, pressure, time,
 };
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::RunSystemOnce;
@@ -63,7 +63,7 @@ impl Simulation {
     pub fn new(scene: &Scene) -> Result<Self, SetupError> {
         let params = SolverParameters::from_scene(scene);
         if let TimeStep::Fixed(dt) = scene.solver.time_step {
-            let eta = stress::initial_viscosity(&scene.material.rheology);
+            let eta = scene.material.rheology.initial_viscosity();
             let (stable, limit) = time::time_step::stable_time_step(&params, 0.0, eta);
             if dt > stable {
                 return Err(SetupError {
@@ -129,13 +129,10 @@ impl Simulation {
             "neighbour grid",
             neighbours::grid::build_neighbour_grid,
         );
-        stress::install(
-            &scene.material.rheology,
-            scene.material.density,
-            n,
-            &mut world,
-            &mut step,
-        );
+        scene
+            .material
+            .rheology
+            .install(scene.material.density, n, &mut world, &mut step);
         if world.contains_resource::<Viscosities>() {
             ColumnRegistry::insert(&mut world, WallOffsets(particles.wall_offsets));
             let frictions = &particles.wall_frictions;
@@ -271,7 +268,7 @@ impl Simulation {
             );
         }
         if !scene.walls.is_empty() {
-            world.insert_resource(boundaries::wall_guard::WallLines::of(scene));
+            world.insert_resource(scene.wall_lines());
             step.add(
                 Stage::Boundaries,
                 "wall guard",

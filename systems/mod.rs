@@ -1,5 +1,5 @@
 //! The ECS systems of a step, one file each, grouped by stage. The schedule that orders
-//! them is built from the scene in `src/schedule.rs`.
+//! them (`src/schedule.rs`) is built from the scene in `src/simulation.rs`.
 
 pub mod boundaries;
 pub mod motion;

@@ -283,9 +283,10 @@ fn bottom_and_top_speeds(sim: &Simulation, dl: f64) -> (f64, f64) {
 
 /// The creep of a Newtonian film of the scene's viscosity cap on its slope (m/s).
 fn cap_creep(scene: &Scene) -> f64 {
-    let Rheology::MuI { viscosity_cap, .. } = scene.material.rheology else {
+    let Rheology::MuI(mu_i) = &scene.material.rheology else {
         unreachable!("the chute is a mu(I) material")
     };
+    let viscosity_cap = mu_i.viscosity_cap;
     scene.material.density
         * scene.gravity.magnitude
         * scene.gravity.slope_deg.to_radians().sin()
@@ -398,16 +399,11 @@ fn worst_speed_after_one_second(scene: &Scene) -> f64 {
 
 /// The chute with another regularisation of mu(I) and, if given, another viscosity cap.
 fn regularised(mut scene: Scene, regularisation: MuIRegularisation, cap: Option<f64>) -> Scene {
-    let Rheology::MuI {
-        regularisation: r,
-        viscosity_cap,
-        ..
-    } = &mut scene.material.rheology
-    else {
+    let Rheology::MuI(mu_i) = &mut scene.material.rheology else {
         unreachable!("the chute is a mu(I) material")
     };
-    *r = regularisation;
-    *viscosity_cap = cap.unwrap_or(*viscosity_cap);
+    mu_i.regularisation = regularisation;
+    mu_i.viscosity_cap = cap.unwrap_or(mu_i.viscosity_cap);
     scene
 }
 
@@ -498,9 +494,10 @@ fn accelerates(scene: &Scene, label: &str) {
     }
     watched.finish(label);
     println!("{label}: mean speeds every 0.25 s: {means:?}");
-    let Rheology::MuI { mu_2, .. } = scene.material.rheology else {
+    let Rheology::MuI(mu_i) = &scene.material.rheology else {
         unreachable!("the chute is a mu(I) material")
     };
+    let mu_2 = mu_i.mu_2;
     let theta = scene.gravity.slope_deg.to_radians();
     let least = scene.gravity.magnitude * (theta.sin() - mu_2 * theta.cos());
     for pair in means.windows(2) {

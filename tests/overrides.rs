@@ -34,7 +34,7 @@ fn overrides_equal_the_edited_file() {
     edited.name = "chute_19".into();
     edited.solver.sound_speed = talus::scene::SoundSpeed::Fixed(20.0);
     match &mut edited.material.rheology {
-        talus::scene::Rheology::MuI { mu_s, .. } => *mu_s = 0.4,
+        talus::scene::Rheology::MuI(mu_i) => mu_i.mu_s = 0.4,
         other => panic!("the chute is mu(I), got {other:?}"),
     }
     match &mut edited.blocks[0] {

@@ -181,3 +181,22 @@ fn only_the_incremental_pressure_splitting_holds_the_last_pressure_acceleration(
     .unwrap();
     assert!(non_incremental.column::<PressureAccelerations>().is_none());
 }
+
+/// A rheology added as one file and one line of `stress::Rheology` (`docs/extending.md`): the
+/// power law, read from a scene, checked, scheduled with its strain rate, and stepped.
+#[test]
+fn a_power_law_fluid_is_read_checked_scheduled_and_stepped() {
+    let law = "PowerLaw(consistency: 0.5, flow_index: 0.6, viscosity_cap: 50.0)";
+    let mut sim = Simulation::new(&scene(law, "")).unwrap();
+    assert!(has_system(&sim, "power-law stress") && has_system(&sim, "strain rate"));
+    assert_eq!(sim.column::<Viscosities>().unwrap()[0], 50.0, "at rest: the cap");
+    sim.run_until(0.01).unwrap();
+    let text = r#"Scene(name: "s", domain: Domain(min: (0.0, 0.0), max: (0.2, 0.2)), particle_spacing: 0.01,
+        material: Material(density: 1000.0, rheology: PowerLaw(consistency: 0.5, flow_index: -1.0, viscosity_cap: 50.0)),
+        blocks: [Rectangle(min: (0.0, 0.0), max: (0.1, 0.1))], end_time: 0.1)"#;
+    let error = Scene::parse("s.ron".as_ref(), text).unwrap_err().to_string();
+    assert!(
+        error.contains("material.rheology.flow_index") && error.contains("must be > 0"),
+        "{error}"
+    );
+}

@@ -17,8 +17,8 @@
 use talus::Simulation;
 use talus::systems::motion::viscous_solve::ViscousSolveStats;
 use talus::systems::stress::ShearRateLaw;
-use talus::systems::stress::herschel_bulkley1926_papanastasiou::HerschelBulkleyRheology;
-use talus::systems::stress::papanastasiou1987_bingham::BinghamRheology;
+use talus::systems::stress::herschel_bulkley1926_papanastasiou::HerschelBulkley;
+use talus::systems::stress::papanastasiou1987_bingham::Bingham;
 
 mod common;
 use common::{DENSITY, HEIGHT, channel, gravity_x, l2_error};
@@ -103,7 +103,7 @@ trait PlugLaw: ShearRateLaw + Sized {
     fn ideal_constants(&self) -> (f64, f64);
 }
 
-impl PlugLaw for BinghamRheology {
+impl PlugLaw for Bingham {
     fn scene_text(&self) -> String {
         format!(
             "Bingham(plastic_viscosity: {}, yield_stress: {}, regularisation: {})",
@@ -115,7 +115,7 @@ impl PlugLaw for BinghamRheology {
     }
 }
 
-impl PlugLaw for HerschelBulkleyRheology {
+impl PlugLaw for HerschelBulkley {
     fn scene_text(&self) -> String {
         format!(
             "HerschelBulkley(consistency: {}, flow_index: {}, yield_stress: {}, regularisation: {}, viscosity_cap: {:e})",
@@ -181,14 +181,14 @@ fn steady_errors(rows: usize, law: &impl PlugLaw, mean: Option<&str>) -> SteadyE
     }
 }
 
-const BINGHAM: BinghamRheology = BinghamRheology {
+const BINGHAM: Bingham = Bingham {
     plastic_viscosity: PLASTIC_VISCOSITY,
     yield_stress: YIELD_STRESS,
     regularisation: REGULARISATION,
 };
 
-fn herschel_bulkley(regularisation: f64) -> HerschelBulkleyRheology {
-    HerschelBulkleyRheology {
+fn herschel_bulkley(regularisation: f64) -> HerschelBulkley {
+    HerschelBulkley {
         consistency: CONSISTENCY,
         flow_index: FLOW_INDEX,
         yield_stress: YIELD_STRESS,
@@ -234,7 +234,7 @@ fn errors_by_resolution_regularisation_and_mean() {
     for mean in ["Some(Harmonic)", "Some(Arithmetic)"] {
         for m in [20.0, 200.0] {
             for rows in [20, 40, 80] {
-                let bingham = BinghamRheology {
+                let bingham = Bingham {
                     regularisation: m,
                     ..BINGHAM
                 };

@@ -12,15 +12,18 @@
 
 mod error;
 mod overrides;
+mod parameters;
 mod probes;
-mod rheology;
 mod solver;
 mod validate;
 
+pub use crate::systems::boundaries::Side;
+pub use crate::systems::boundaries::gates::Release;
+pub use crate::systems::stress::Rheology;
+pub use crate::systems::stress::jop2006_mu_i::MuIRegularisation;
 pub use error::SceneError;
 use error::offset_of;
 pub use probes::{DepthProfileSpec, ParticleField, Probe};
-pub use rheology::{MuIRegularisation, Rheology};
 pub use solver::*;
 
 use serde::{Deserialize, Serialize};
@@ -157,13 +160,6 @@ pub enum Block {
     Polygon { points: Vec<Point> },
 }
 
-/// Which side of a polyline, walking from its first point to its last, is solid.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Side {
-    Left,
-    Right,
-}
-
 /// Wall geometry. Wall particles are placed on the lattice row next to the line on its
 /// solid side, and ceil(r_e / DL) ghost layers behind them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -228,16 +224,6 @@ pub struct Gate {
     pub release: Release,
 }
 
-/// How a gate opens.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Release {
-    /// The gate disappears at time `at` (s).
-    Remove { at: f64 },
-    /// From time `start` (s) the gate moves up (+y) at `speed` (m/s), dragging the material
-    /// it touches (no slip); it is removed once it has left the domain.
-    Lift { start: f64, speed: f64 },
-}
-
 /// Gravity in the scene frame: magnitude g along -y, or, with a slope angle theta, the
 /// frame is the bed's frame and g = |g| (sin theta, -cos theta).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -270,28 +256,6 @@ impl Gravity {
 
 /// Numerical settings of the WC-MPS solver.
 mod defaults {
-    // Glass beads of Jop, Forterre & Pouliquen (2006), used for every case of the thesis.
-    pub fn mu_s() -> f64 {
-        20.9_f64.to_radians().tan()
-    }
-    pub fn mu_2() -> f64 {
-        32.76_f64.to_radians().tan()
-    }
-    pub fn i0() -> f64 {
-        0.279
-    }
-    pub fn grain_diameter() -> f64 {
-        0.002
-    }
-    pub fn solid_fraction() -> f64 {
-        0.6
-    }
-    pub fn viscosity_cap() -> f64 {
-        500.0
-    }
-    pub fn barker_gray_alpha() -> f64 {
-        1.9
-    }
     pub fn support_ratio() -> f64 {
         4.0
     }
@@ -319,17 +283,8 @@ mod defaults {
     pub fn tait_exponent() -> f64 {
         7.0
     }
-    pub fn diffusion() -> f64 {
-        0.1
-    }
     pub fn reorder_every() -> u32 {
         50
-    }
-    pub fn viscous_tolerance() -> f64 {
-        1e-6
-    }
-    pub fn viscous_max_iterations() -> u32 {
-        200
     }
     pub fn collision() -> Option<super::Collision> {
         Some(super::Collision {
@@ -366,8 +321,13 @@ impl Scene {
     }
     /// The scene with every default written out, as RON.
     pub fn to_ron(&self) -> String {
-        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
-            .expect("a scene always serialises")
+        crate::struct_variants::to_ron(self).expect("a scene always serialises")
+    }
+
+    /// The fixed walls' lines, for the wall guard and the departures' test of sides.
+    pub fn wall_lines(&self) -> crate::systems::boundaries::wall_guard::WallLines {
+        let walls = self.walls.iter().map(Wall::polyline);
+        crate::systems::boundaries::wall_guard::WallLines::new(walls, self.particle_spacing)
     }
 
     /// Support radius r_e (m).

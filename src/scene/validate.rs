@@ -2,7 +2,6 @@
 //! each failure names the offending field's path and why.
 
 use super::*;
-use crate::systems::stress::barker_gray2017_mu_i::well_posed_threshold;
 
 /// The most samples a probe may take over a run (its `every` against `end_time`).
 const MAX_PROBE_SAMPLES: f64 = 1e6;
@@ -136,105 +135,7 @@ impl Scene {
                 format!("must be > 0 kg/m^3, got {}", self.material.density),
             );
         }
-        match self.material.rheology {
-            Rheology::Inviscid => {}
-            Rheology::Newtonian { viscosity } => {
-                if !(viscosity.is_finite() && viscosity >= 0.0) {
-                    return fail(
-                        "material.rheology.viscosity",
-                        format!("must be >= 0 Pa s, got {viscosity}"),
-                    );
-                }
-            }
-            Rheology::MuI {
-                mu_s,
-                mu_2,
-                i0,
-                grain_diameter,
-                solid_fraction,
-                viscosity_cap,
-                ref regularisation,
-            } => {
-                if !(mu_s.is_finite() && mu_s > 0.0) {
-                    return fail("material.rheology.mu_s", format!("must be > 0, got {mu_s}"));
-                }
-                if !(mu_2.is_finite() && mu_2 > mu_s) {
-                    return fail(
-                        "material.rheology.mu_2",
-                        format!("must exceed mu_s = {mu_s}, got {mu_2}"),
-                    );
-                }
-                let positive = [
-                    ("i0", i0, ""),
-                    ("grain_diameter", grain_diameter, " m"),
-                    ("viscosity_cap", viscosity_cap, " Pa s"),
-                ];
-                for (name, value, unit) in positive {
-                    if !finite_positive(value) {
-                        return fail(
-                            &format!("material.rheology.{name}"),
-                            format!("must be > 0{unit}, got {value}"),
-                        );
-                    }
-                }
-                if !(solid_fraction > 0.0 && solid_fraction <= 1.0) {
-                    return fail(
-                        "material.rheology.solid_fraction",
-                        format!("must lie in (0, 1], got {solid_fraction}"),
-                    );
-                }
-                if let MuIRegularisation::BarkerGray2017 { alpha } = *regularisation {
-                    if !(alpha > 0.0 && alpha < 2.0) {
-                        return fail(
-                            "material.rheology.regularisation.alpha",
-                            format!("must lie in (0, 2), got {alpha}"),
-                        );
-                    }
-                    if well_posed_threshold(mu_s, mu_2, i0).is_none() {
-                        return fail(
-                            "material.rheology.regularisation",
-                            format!(
-                                "Jop's curve with mu_s = {mu_s}, mu_2 = {mu_2}, I0 = {i0} is nowhere well-posed: there is no I_N to regularise below"
-                            ),
-                        );
-                    }
-                }
-            }
-            Rheology::Bingham {
-                plastic_viscosity,
-                yield_stress,
-                regularisation,
-            } => {
-                if !(plastic_viscosity.is_finite() && plastic_viscosity >= 0.0) {
-                    return fail(
-                        "material.rheology.plastic_viscosity",
-                        format!("must be >= 0 Pa s, got {plastic_viscosity}"),
-                    );
-                }
-                check_yield_stress(yield_stress, regularisation)?;
-            }
-            Rheology::HerschelBulkley {
-                consistency,
-                flow_index,
-                yield_stress,
-                regularisation,
-                viscosity_cap,
-            } => {
-                for (name, value, unit) in [
-                    ("consistency", consistency, " Pa s^n"),
-                    ("flow_index", flow_index, ""),
-                    ("viscosity_cap", viscosity_cap, " Pa s"),
-                ] {
-                    if !finite_positive(value) {
-                        return fail(
-                            &format!("material.rheology.{name}"),
-                            format!("must be > 0{unit}, got {value}"),
-                        );
-                    }
-                }
-                check_yield_stress(yield_stress, regularisation)?;
-            }
-        }
+        self.material.rheology.check()?;
         let (min, max) = (self.domain.min, self.domain.max);
         if ![min.0, min.1, max.0, max.1].iter().all(|v| v.is_finite()) || max.0 <= min.0 || max.1 <= min.1 {
             return fail("domain", "max must lie above and to the right of min".into());
@@ -535,7 +436,7 @@ impl Scene {
                             );
                         }
                         if drawn == ParticleField::Regime
-                            && !matches!(self.material.rheology, Rheology::MuI { .. })
+                            && !matches!(self.material.rheology, Rheology::MuI(_))
                         {
                             return fail(
                                 &at,
@@ -667,22 +568,4 @@ impl Scene {
         self.check_run_length()?;
         self.validate_reference()
     }
-}
-
-/// The range checks of a yield stress and its Papanastasiou exponent (Bingham and
-/// Herschel-Bulkley).
-fn check_yield_stress(yield_stress: f64, regularisation: f64) -> Result<(), (String, String)> {
-    if !(yield_stress.is_finite() && yield_stress >= 0.0) {
-        return Err((
-            "material.rheology.yield_stress".into(),
-            format!("must be >= 0 Pa, got {yield_stress}"),
-        ));
-    }
-    if !(regularisation.is_finite() && regularisation > 0.0) {
-        return Err((
-            "material.rheology.regularisation".into(),
-            format!("Papanastasiou's exponent m must be > 0 s, got {regularisation}"),
-        ));
-    }
-    Ok(())
 }

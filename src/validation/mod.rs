@@ -229,7 +229,7 @@ fn cost(scene: &Scene, sim: &Simulation) -> f64 {
         crate::scene::TimeStep::Fixed(dt) => dt,
         crate::scene::TimeStep::Adaptive => params.courant * params.lattice.dl / params.sound_speed,
     };
-    let granular = matches!(scene.material.rheology, crate::scene::Rheology::MuI { .. });
+    let granular = matches!(scene.material.rheology, crate::scene::Rheology::MuI(_));
     (m + w + g) as f64 * scene.end_time / dt * if granular { 3.0 } else { 1.0 }
 }
 

@@ -7,7 +7,7 @@
 //! only below or above it, the x sides wrap. Wall and ghost particles are not material and
 //! are never removed. A particle outside the box on the solid side of a fixed wall has
 //! crossed that wall, not an open side: it stays, and the blow-up guard stops the run. The
-//! solid side is the setup's test (`setup::solid_nearest_point`), except where the nearest
+//! solid side is the setup's test (`boundaries::solid_nearest_point`), except where the nearest
 //! point is an open end of the wall's polyline: a particle there has passed beyond the wall's
 //! end (off the end of a bed, over the top of a side wall). Gates move or vanish and are not
 //! tested, as in the wall guard. A non-finite particle is left to the guard.
@@ -15,16 +15,13 @@
 //! The first departure raises a warning (its time, the end of the step, and position); the
 //! count goes into the recording's scalars, the report and the run's last line, and into
 //! checkpoints.
-//!
-//! Reads: SolverParameters, SimClock, Kinds, Positions, Velocities, WallLines (with walls).
-//! Writes: Departures, Warnings. Exclusive (changes the particle count).
 
 use super::remove_particles;
 use super::wall_guard::{WallLine, WallLines};
 use crate::parameters::{SimClock, SolverParameters, Warnings};
 use crate::particles::{Kind, Kinds, Positions, Velocities};
-use crate::setup::solid_nearest_point;
 use crate::systems::CHUNK;
+use crate::systems::boundaries::solid_nearest_point;
 use crate::systems::output::guard::DomainBox;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -139,7 +136,7 @@ mod tests {
             ),
         )
         .unwrap();
-        WallLines::of(&scene)
+        scene.wall_lines()
     }
 
     #[test]

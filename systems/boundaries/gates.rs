@@ -9,7 +9,6 @@
 use super::remove_particles;
 use crate::parameters::SimClock;
 use crate::particles::{GateMembers, NO_GATE, Positions, Velocities};
-use crate::scene::Release;
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -99,4 +98,14 @@ pub fn remove_open_gates(world: &mut World) {
             gates.gates[g].removed = true;
         }
     }
+}
+
+/// How a gate opens.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Release {
+    /// The gate disappears at time `at` (s).
+    Remove { at: f64 },
+    /// From time `start` (s) the gate moves up (+y) at `speed` (m/s), dragging the material
+    /// it touches (no slip); it is removed once it has left the domain.
+    Lift { start: f64, speed: f64 },
 }

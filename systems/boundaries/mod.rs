@@ -8,6 +8,8 @@ pub mod wall_guard;
 
 use crate::particles::{ColumnRegistry, Kinds, WallParents};
 use bevy_ecs::prelude::*;
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
 
 /// Buffers for removing particles, sized for the particle count when the scene has gates, an
 /// outlet or `domain.leave: Remove` (removals only shrink it), so that a removal does not
@@ -51,4 +53,67 @@ pub fn remove_particles(world: &mut World, select: impl FnOnce(&World, &mut Vec<
         }
     }
     *world.resource_mut::<RemovalScratch>() = scratch;
+}
+
+/// Which side of a polyline, walking from its first point to its last, is solid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+/// The nearest point of the polyline to `p` if `p` lies on its solid side (or on it), else
+/// `None`.
+pub fn solid_nearest_point(p: DVec2, v: &[DVec2], side: Side) -> Option<DVec2> {
+    let closed = v.len() > 2 && v[0].distance(v[v.len() - 1]) < 1e-12;
+    let solid_normal = |k: usize| {
+        let d = (v[k + 1] - v[k]).normalize_or_zero();
+        match side {
+            Side::Right => DVec2::new(d.y, -d.x),
+            Side::Left => DVec2::new(-d.y, d.x),
+        }
+    };
+    let segments = v.len() - 1;
+    // Nearest feature: (distance, segment, Some(vertex) when the nearest point is a vertex,
+    // the nearest point).
+    let mut best = (f64::INFINITY, 0usize, None::<usize>, p);
+    for k in 0..segments {
+        let (a, b) = (v[k], v[k + 1]);
+        let d = b - a;
+        let t = if d.length_squared() > 0.0 {
+            ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let nearest = a + t * d;
+        let distance = p.distance(nearest);
+        if distance < best.0 {
+            let vertex = if t <= 0.0 {
+                Some(k)
+            } else if t >= 1.0 {
+                Some(k + 1)
+            } else {
+                None
+            };
+            best = (distance, k, vertex, nearest);
+        }
+    }
+    let (distance, segment, vertex, nearest) = best;
+    let normal = match vertex {
+        None => solid_normal(segment),
+        Some(k) => {
+            // Pseudo-normal of a vertex: the sum of its segments' normals.
+            let (before, after) = if closed && (k == 0 || k == segments) {
+                (Some(segments - 1), Some(0))
+            } else {
+                (k.checked_sub(1), (k < segments).then_some(k))
+            };
+            before.map_or(DVec2::ZERO, solid_normal) + after.map_or(DVec2::ZERO, solid_normal)
+        }
+    };
+    let anchor = match vertex {
+        Some(k) => v[k],
+        None => v[segment],
+    };
+    ((p - anchor).dot(normal) >= -1e-12 * (1.0 + distance)).then_some(nearest)
 }

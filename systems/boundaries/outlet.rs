@@ -1,7 +1,5 @@
 //! An open channel end: material particles that pass x = outlet leave the simulation
 //! (removed from every column), as grains falling off the end of a chute.
-//!
-//! Reads: Outlet, Kinds, Positions. Exclusive (changes the particle count).
 
 use super::remove_particles;
 use crate::particles::{Kind, Kinds, Positions};

@@ -1,7 +1,5 @@
 //! Periodic wrap along x: material particles that left the period [x0, x0 + L) come back on
 //! the other side (the neighbour grid sees across the seam by minimum image).
-//!
-//! Reads: SolverParameters, Kinds. Writes: Positions.
 
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, Kinds, Positions};

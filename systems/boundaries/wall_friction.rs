@@ -17,9 +17,6 @@
 //! less pressure than the wall line; the wall particles' own pressure gave 9-10 % more.
 //! The grip uses the velocities at the step's start, this step's eta and the last step's
 //! pressure (lagged, as eta is); the strain rate of the next step reads it too.
-//!
-//! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, Viscosities,
-//! Pressures, WallOffsets, WallFrictions. Writes: WallGrips.
 
 use crate::grid::NeighbourGrid;
 use crate::kernel::Kernel;

@@ -1,7 +1,7 @@
 //! Stage 10: no material particle behind a wall line (physics.md, "Free surface and walls":
 //! particles must not cross walls). A material particle whose centre lies on the solid side
 //! of a fixed wall's polyline, less than DL from its nearest point q there (the setup's
-//! test of sides, vertices included: `setup::solid_nearest_point`), is put back on the line
+//! test of sides, vertices included: `boundaries::solid_nearest_point`), is put back on the line
 //! and loses its approach to it, with n = (q - r) / |q - r| pointing out of the solid:
 //!   r <- q,  u <- u - min(u . n, 0) n.
 //! A geometric safeguard, not a force: it acts only on a particle that has already crossed,
@@ -11,15 +11,12 @@
 //! between particles, so a particle can pass between two wall particles DL apart: measured
 //! in the reservoir with `walls: ExtrapolatedShear` (a particle through the bed at
 //! x = 0.49 m, t = 0.40 s). Gates move or vanish, so their lines are not guarded.
-//!
-//! Reads: WallLines, SolverParameters, Kinds. Writes: Positions, Velocities (material
-//! particles behind a line).
 
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, Kinds, Positions, Velocities};
-use crate::scene::{Scene, Side};
-use crate::setup::solid_nearest_point;
 use crate::systems::CHUNK;
+use crate::systems::boundaries::Side;
+use crate::systems::boundaries::solid_nearest_point;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
@@ -39,10 +36,10 @@ pub struct WallLine {
 pub struct WallLines(pub Vec<WallLine>);
 
 impl WallLines {
-    pub fn of(scene: &Scene) -> Self {
-        let margin = DVec2::splat(scene.particle_spacing);
-        let walls = scene.walls.iter().map(|wall| {
-            let (points, side) = wall.polyline();
+    /// The walls given as (polyline points, solid side), each box widened by `dl` (m).
+    pub fn new(walls: impl IntoIterator<Item = (Vec<(f64, f64)>, Side)>, dl: f64) -> Self {
+        let margin = DVec2::splat(dl);
+        let walls = walls.into_iter().map(|(points, side)| {
             let vertices: Vec<DVec2> = points.into_iter().map(DVec2::from).collect();
             let (min, max) = vertices
                 .iter()
@@ -99,7 +96,7 @@ pub fn guard_walls(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{Slip, Wall};
+    use crate::scene::{Scene, Slip, Wall};
     use bevy_ecs::system::RunSystemOnce;
 
     /// A tank 1 m wide, open at the top, DL = 0.01 m.
@@ -126,7 +123,7 @@ mod tests {
     fn run_in(scene: &Scene, positions: Vec<DVec2>, velocities: Vec<DVec2>) -> (Vec<DVec2>, Vec<DVec2>) {
         let mut world = World::new();
         let n = positions.len();
-        world.insert_resource(WallLines::of(scene));
+        world.insert_resource(scene.wall_lines());
         world.insert_resource(SolverParameters::from_scene(scene));
         world.insert_resource(Kinds(vec![Kind::Material; n]));
         world.insert_resource(Positions(positions));

@@ -6,9 +6,6 @@
 //! and r_i moves by du_i dt. The pressure of a thin, fast sheet of material is zero (eq. 14),
 //! so without this a splash or a lone particle crosses a wall; the gather is per particle,
 //! so it is deterministic and conserves momentum between material pairs.
-//!
-//! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Collision.
-//! Writes: Accelerations (du / dt), Velocities, Positions.
 
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::NeighbourGrid;
@@ -16,10 +13,11 @@ use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{Accelerations, Kind, Kinds, Positions, Velocities};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
+use serde::{Deserialize, Serialize};
 
 /// The scene's collision settings.
 #[derive(Resource, Clone, Debug)]
-pub struct CollisionModel(pub crate::scene::Collision);
+pub struct CollisionModel(pub Collision);
 
 pub fn collide(
     params: Res<SolverParameters>,
@@ -61,4 +59,15 @@ pub fn collide(
         dt,
         Motion::Correct,
     );
+}
+
+/// Inelastic collision of particles that approach closer than `distance_ratio` DL
+/// (Lee et al. 2011), which keeps thin, fast, pressure-free sheets out of walls.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Collision {
+    /// Collision distance over DL, in (0, 1).
+    pub distance_ratio: f64,
+    /// Coefficient of restitution e, in [0, 1].
+    pub restitution: f64,
 }

@@ -22,12 +22,6 @@
 //! computed once, before the pair loop, and each pair's term once
 //! (`NeighbourGrid::sum_over_pairs`: it is antisymmetric in i and j), a third cheaper than a
 //! gather per particle (measured on `talus bench`). The other forms gather per particle.
-//!
-//! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, Pressures, NumberDensities or
-//! ContinuityDensities.
-//! Writes: Accelerations (the velocity change's rate), PressureAccelerations (a_p^k, with
-//! the incremental splitting), Velocities, Positions, CorrectorScratch (p / n^2 and a running
-//! count of the material particles), PairSumBuffer (the pair sums).
 
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::{NeighbourGrid, PairSumBuffer};
@@ -36,11 +30,11 @@ use crate::particles::{
     Accelerations, ContinuityDensities, Kind, Kinds, NumberDensities, Positions, PressureAccelerations,
     Pressures, Velocities,
 };
-use crate::scene::PressureGradient;
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Each particle's p / n^2 for the Hamiltonian form, and the running count of the material
 /// particles in cell order (resized to the particle count, so allocated once).
@@ -140,4 +134,23 @@ pub fn correct(
         clock.dt,
         Motion::Correct,
     );
+}
+
+/// Form of the pressure gradient (eq. 8).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PressureGradient {
+    /// The force derived from the potential energy of the number density (Hamiltonian MPS,
+    /// Suzuki, Koshizuka & Oka 2007): (p_i / n_i^2 + p_j / n_j^2) w'(r_ij) e_ij, normalised to
+    /// be exact for a linear field on the lattice. With every boundary particle carrying the
+    /// pressure of its own n*, it conserves momentum and energy, walls included, so it feeds
+    /// no spurious motion into a fluid at rest; the p_min form does (tests/hydrostatic.rs).
+    #[default]
+    Hamiltonian,
+    /// (p_j - p_min,i): always repulsive, suppresses tensile clumping (Koshizuka & Oka 1996),
+    /// but not conservative: a column at rest keeps gaining kinetic energy.
+    MinimumPressure,
+    /// (p_j - p_i), eq. 8 as printed: tensile-unstable (a column at rest blows up).
+    Plain,
+    /// (p_i + p_j): antisymmetric pair forces, so momentum is conserved.
+    Symmetric,
 }

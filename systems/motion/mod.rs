@@ -1,7 +1,7 @@
-//! Stages 4 and 8: the predictor and the corrector of the time splitting (physics.md,
-//! "Continuum and time splitting"), with the collision guard and the optional settling
-//! damping. Each motion system gathers an acceleration per material particle from the
-//! current state (so no particle sees a half-updated neighbour), then applies it.
+//! The `Predictor` and `Corrector` stages: the predictor and the corrector of the time
+//! splitting (physics.md, "Continuum and time splitting"), with the collision guard and the
+//! optional settling damping. Each motion system gathers an acceleration per material particle
+//! from the current state (so no particle sees a half-updated neighbour), then applies it.
 pub mod collision;
 pub mod corrector;
 pub mod predictor;
@@ -12,6 +12,7 @@ use crate::particles::Kind;
 use crate::systems::CHUNK;
 use glam::DVec2;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Sets the acceleration of every material particle `i` to `gather(i)`, and zero elsewhere.
 fn gather_accelerations(accelerations: &mut [DVec2], kinds: &[Kind], gather: impl Fn(usize) -> DVec2 + Sync) {
@@ -62,4 +63,74 @@ fn apply_velocity_change(
                 };
             }
         });
+}
+
+/// Which stress the viscous operator takes the divergence of
+/// (`systems/motion/viscous_solve.rs`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum StressDivergence {
+    /// div(eta grad u), the MPS Laplacian of each velocity component weighted by the pair
+    /// viscosity: div tau where eta is uniform or the flow is a simple shear, without the
+    /// term (grad u)^T grad eta elsewhere.
+    #[default]
+    Laplacian,
+    /// div(eta (grad u + grad u^T)), the whole of div tau (eq. 2, 18): each pair's velocity
+    /// difference projected on the line between the two.
+    Symmetric,
+}
+
+/// How the viscous operator pairs two particles' viscosities
+/// (`systems/motion/viscous_solve.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ViscosityMean {
+    /// (eta_i + eta_j) / 2: keeps a pair coupled where one side has eta = 0 (a mu(I)
+    /// material's free surface), but lets a stiff plug drag its sheared neighbours.
+    Arithmetic,
+    /// 2 eta_i eta_j / (eta_i + eta_j) (Shakibaeinia & Jin 2011): the soft side governs, as
+    /// in layers in series, so a yield-stress fluid's plug ends where it yields.
+    Harmonic,
+}
+
+impl ViscosityMean {
+    /// eta_ij of a pair of viscosities.
+    #[inline(always)]
+    pub fn of(self, eta_i: f64, eta_j: f64) -> f64 {
+        match self {
+            ViscosityMean::Arithmetic => 0.5 * (eta_i + eta_j),
+            // Zero where both are (max keeps 0 / 0 out).
+            ViscosityMean::Harmonic => 2.0 * eta_i * eta_j / (eta_i + eta_j).max(f64::MIN_POSITIVE),
+        }
+    }
+}
+
+/// How the predictor integrates the stress divergence (physics.md, "Time step").
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ViscousTerm {
+    /// Forward Euler: stable only for dt <= C_v rho DL^2 / eta_max, which the time-step
+    /// control enforces.
+    #[default]
+    Explicit,
+    /// Backward Euler with eta lagged from the stress stage, solved by Jacobi-preconditioned
+    /// conjugate gradients (`systems/motion/viscous_solve.rs`): no viscous time-step limit.
+    Implicit {
+        /// CG stops once the residual is below this fraction of the right-hand side
+        /// (relative, both velocity components together), in (0, 1). Default: 1e-6.
+        #[serde(default = "default_tolerance")]
+        tolerance: f64,
+        /// CG stops after this many iterations, converged or not (a warning says so once),
+        /// at least 1. Default: 200.
+        #[serde(default = "default_max_iterations")]
+        max_iterations: u32,
+    },
+}
+
+fn default_tolerance() -> f64 {
+    1e-6
+}
+
+fn default_max_iterations() -> u32 {
+    200
 }

@@ -11,16 +11,6 @@
 //!
 //! `predict` takes the stress term at u^k (forward Euler); `predict_implicit` at u*
 //! (backward Euler, solved in `viscous_solve.rs`), from the same operator.
-//!
-//! Reads: SolverParameters, SimClock, NeighbourGrid, Kinds, PressureAccelerations (with the
-//! incremental splitting), Viscosities and WallOffsets (when a rheology is scheduled),
-//! WallFrictions and WallGrips (where walls are not no-slip; the grips where they have
-//! Coulomb friction); `predict_implicit` also ViscousSolver and Interrupt (a stop request
-//! ends its CG solve). Writes: Accelerations (the
-//! predictor's acceleration (u* - u^k) / dt), Velocities (u*), Positions (r*); `predict`
-//! also PairSumBuffer (the stress term's pair sums) and its `StressScratch` (a `Local`);
-//! `predict_implicit`
-//! also ViscousScratch, ViscousSolveStats and Warnings (once, if CG does not converge).
 
 use super::viscous_solve::{
     self, ViscousOperator, ViscousScratch, ViscousSolveStats, ViscousSolver, WallFriction,

@@ -1,18 +1,17 @@
 //! Settling damping: while t < duration, u <- u exp(-dt / damping_time) for material
 //! particles, so that a block released from an unstressed lattice reaches its compressed
 //! equilibrium without ringing (dynamic relaxation). Scheduled only when the scene asks.
-//!
-//! Reads: SimClock, Settling, Kinds. Writes: Velocities.
 
 use crate::parameters::SimClock;
 use crate::particles::{Kind, Kinds, Velocities};
 use crate::systems::CHUNK;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// The scene's settling phase.
 #[derive(Resource, Clone, Debug)]
-pub struct SettlingPhase(pub crate::scene::Settling);
+pub struct SettlingPhase(pub Settling);
 
 /// Run condition: the settling phase has not ended.
 pub fn settling_active(clock: Res<SimClock>, phase: Res<SettlingPhase>) -> bool {
@@ -35,4 +34,15 @@ pub fn damp_velocities(
                 *u *= factor;
             }
         });
+}
+
+/// Initial settling: velocities relax as exp(-t / damping_time) until `duration` (s), so a
+/// column released from an unstressed lattice reaches equilibrium before the run proper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Settling {
+    /// How long damping acts (s).
+    pub duration: f64,
+    /// Relaxation time of the velocity (s).
+    pub damping_time: f64,
 }

@@ -2,8 +2,6 @@
 //! (`src/grid.rs`). Scheduled twice a step: at r^k, for the strain rate and the predictor,
 //! and at r*, for the density, pressure and corrector passes, so that their queries reach
 //! r_e and no skin.
-//!
-//! Reads: Positions (r^k or r*). Writes: NeighbourGrid.
 
 use crate::grid::NeighbourGrid;
 use crate::particles::Positions;

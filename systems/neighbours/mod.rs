@@ -1,3 +1,3 @@
-//! Stage 1: neighbour search.
+//! The `Neighbours` stage: neighbour search.
 pub mod grid;
 pub mod reorder;

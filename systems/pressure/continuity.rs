@@ -59,16 +59,12 @@
 //! material particles, which then only tags the free surface (eq. 14), so that no pass of
 //! `density.rs` of its own is needed (n0 elsewhere, as there). Measured on `talus bench`:
 //! the step 12 % faster.
-//!
-//! Reads: SolverParameters, SimClock (dt, for the diffusion), NeighbourGrid, Kinds,
-//! Positions (r*). Writes: ContinuityDensities, NumberDensities (material particles' n*),
-//! ContinuityPositions, ContinuityScratch, PairSumBuffer (the pair sums).
 
 use crate::grid::{NeighbourGrid, PairSumBuffer};
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{ContinuityDensities, ContinuityPositions, Kind, Kinds, NumberDensities, Positions};
-use crate::scene::NumberDensity;
 use crate::systems::CHUNK;
+use crate::systems::pressure::NumberDensity;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;

@@ -6,14 +6,12 @@
 //! `equation_of_state.rs`). With the continuity density n* only tags the free surface
 //! (eq. 14), and `continuity.rs` sums it for the material particles in its own pass: this
 //! system then runs only for the initial state (material particles alone, as there).
-//!
-//! Reads: SolverParameters, NeighbourGrid, Kinds, Positions (r*). Writes: NumberDensities.
 
 use crate::grid::NeighbourGrid;
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, Kinds, NumberDensities, Positions};
-use crate::scene::NumberDensity;
 use crate::systems::CHUNK;
+use crate::systems::pressure::NumberDensity;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 

@@ -20,10 +20,6 @@
 //! derivable from a potential and keeps feeding spurious motion near walls). With
 //! `walls: Extrapolated` the boundary pressures written here are replaced by the material's,
 //! extrapolated (`wall_pressure.rs`, the next system of the stage).
-//!
-//! Reads: SolverParameters, Kinds, NumberDensities, ContinuityDensities (with the continuity
-//! density), FreeSurface, WallParents (when walls exist and ghosts copy them).
-//! Writes: Pressures.
 
 use crate::parameters::SolverParameters;
 use crate::particles::{

@@ -3,8 +3,6 @@
 //! boundary, so the rule would zero its pressure whenever fluid arrives thin and fast, and
 //! the wall would stop repelling it. It runs before the pressure, which is zero there (the design's stage list
 //! names it last; eq. 14 needs it first).
-//!
-//! Reads: SolverParameters, Kinds, NumberDensities. Writes: FreeSurface.
 
 use crate::parameters::SolverParameters;
 use crate::particles::{FreeSurface, Kind, Kinds, NumberDensities};

@@ -1,8 +1,68 @@
-//! Stages 5 to 7: number density at r* (the summation, or the continuity density, whose pass
-//! also sums n* for the surface tag, where the scene asks for it), free-surface tagging, and
-//! pressure.
+//! The `Density`, `FreeSurface` and `Pressure` stages: number density at r* (the summation, or
+//! the continuity density, whose pass also sums n* for the surface tag, where the scene asks
+//! for it), free-surface tagging, and pressure.
 pub mod continuity;
 pub mod density;
 pub mod equation_of_state;
 pub mod free_surface;
 pub mod wall_pressure;
+
+use serde::{Deserialize, Serialize};
+
+/// How wall and ghost particles take part in pressure and stress (physics.md, "Free surface
+/// and walls").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum WallModel {
+    /// Boundary particles carry the pressure of their own density (the continuity density
+    /// where the scene integrates it, as DualSPHysics' dynamic boundaries), and at a wall
+    /// the viscous term uses the material particle's own viscosity.
+    #[default]
+    Continuity,
+    /// Boundary particles carry the material's pressure extrapolated to them with its
+    /// hydrostatic part (Adami, Hu & Adams 2012), and hold a stress: the rheology evaluates
+    /// them at that pressure and their own strain rate, and wall pairs take the mean
+    /// viscosity, as material pairs do (the thesis, section 2.2). The bed's friction is then
+    /// mu times the load it carries, which a thin front whose own pressure is zero lacks.
+    Extrapolated,
+    /// As `Extrapolated`, but a boundary particle's strain rate is its material neighbours'
+    /// Shepard mean instead of its own (`systems/stress/strain_rate.rs`): its viscosity is
+    /// then the bed's at the material's shear, where the ghost rows' own strain rates, from
+    /// a support mostly at rest, drive their viscosity up to the cap.
+    ExtrapolatedShear,
+}
+
+impl WallModel {
+    /// Whether boundary particles carry the material's extrapolated pressure and hold a
+    /// stress.
+    pub fn extrapolates(self) -> bool {
+        self != WallModel::Continuity
+    }
+}
+
+/// How the number density that feeds the equation of state is obtained. The free surface
+/// (eq. 14) is always detected from the summation n*.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum NumberDensity {
+    /// n*_i = sum_j w(|r*_ij|) at the predicted positions (eq. 11). Deficient wherever the
+    /// support is cut by the free surface, so near-surface material must pack denser before
+    /// it carries any pressure.
+    #[default]
+    Summation,
+    /// The continuity equation Dn_i/Dt = -n_i (div u)_i, integrated from n0 on the initial
+    /// lattice by every particle, walls included (enhanced WC-MPS, Jandaghian & Shakibaeinia
+    /// 2020; delta-SPH, Antuono et al. 2010), with the divergence dual to the Hamiltonian
+    /// pressure force and a density diffusion that leaves a hydrostatic field alone (see
+    /// `systems/pressure/continuity.rs`).
+    Continuity {
+        /// delta of the diffusion term delta h c0 lap(n - n_hydrostatic), h = r_e / 2, in
+        /// [0, 1]; 0 turns it off. Default: 0.1.
+        #[serde(default = "default_diffusion")]
+        diffusion: f64,
+    },
+}
+
+fn default_diffusion() -> f64 {
+    0.1
+}

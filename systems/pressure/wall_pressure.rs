@@ -16,9 +16,6 @@
 //! column keeps the continuity walls: with these it moved at 1.2e-3 m/s after settling,
 //! above its 1e-3 sqrt(g H) bound (a pressure copied onto the walls is not derived from an
 //! energy of the densities: `equation_of_state.rs`).
-//!
-//! Reads: SolverParameters, NeighbourGrid, Kinds, Positions. Writes: Pressures (of boundary
-//! particles), WallPressureScratch.
 
 use crate::grid::NeighbourGrid;
 use crate::parameters::SolverParameters;

@@ -16,12 +16,11 @@
 //! `chambon2011_mu_i.rs`, eta = min(mu(I) p / |eps|, eta_max). Eq. 20's switch on mu_s p /
 //! |eps| would hide the new branch behind the cap wherever the old curve would not yield.
 //!
-//! Runs as `jop2006_mu_i::mu_i_stress::<BarkerGrayMuIRheology>`. Reads: BarkerGrayMuIRheology,
-//! Kinds, Pressures (p^k), StrainRates. Writes: Viscosities,
-//! FrictionFactors, InertialNumbers, FlowRegimes (material particles).
+//! Runs as `jop2006_mu_i::mu_i_stress::<BarkerGrayMuIRheology>`.
 
-use crate::scene::{MuIRegularisation, Rheology};
+use crate::systems::stress::Rheology;
 use crate::systems::stress::chambon2011_mu_i::capped_state;
+use crate::systems::stress::jop2006_mu_i::MuIRegularisation;
 use crate::systems::stress::jop2006_mu_i::{GranularLaw, GranularState, MuIRheology};
 use bevy_ecs::prelude::*;
 
@@ -83,14 +82,17 @@ impl BarkerGrayMuIRheology {
     /// `bulk_density`; `None` for another rheology or a curve without I_N (scene validation
     /// refuses those).
     pub fn new(rheology: &Rheology, bulk_density: f64) -> Option<Self> {
-        let Rheology::MuI {
-            regularisation: MuIRegularisation::BarkerGray2017 { alpha },
-            ..
-        } = *rheology
-        else {
+        let Rheology::MuI(mu_i) = rheology else {
             return None;
         };
-        let jop = MuIRheology::new(rheology, bulk_density)?;
+        let MuIRegularisation::BarkerGray2017 { alpha } = mu_i.regularisation else {
+            return None;
+        };
+        Self::with_alpha(mu_i.constants(bulk_density), alpha)
+    }
+
+    /// Jop's curve `jop` regularised below its I_N with `alpha`; `None` without I_N.
+    pub fn with_alpha(jop: MuIRheology, alpha: f64) -> Option<Self> {
         let threshold = well_posed_threshold(jop.mu_s, jop.mu_2, jop.i0)?;
         let scale = threshold * (alpha / jop.friction(threshold).powi(2)).exp();
         Some(Self {

@@ -10,9 +10,7 @@
 //! Guards as in `jop2006_mu_i.rs`: p <= 0 carries no stress; |eps| = 0 with p > 0 takes
 //! eta_max. The friction factor mu = |tau| / p and the regime follow.
 //!
-//! Runs as `jop2006_mu_i::mu_i_stress::<ChambonMuIRheology>`. Reads: ChambonMuIRheology,
-//! Kinds, Pressures (p^k), StrainRates. Writes: Viscosities,
-//! FrictionFactors, InertialNumbers, FlowRegimes (material particles).
+//! Runs as `jop2006_mu_i::mu_i_stress::<ChambonMuIRheology>`.
 
 use crate::systems::stress::jop2006_mu_i::{GranularLaw, GranularState, MuIRheology};
 use bevy_ecs::prelude::*;
@@ -58,7 +56,7 @@ pub fn capped_state(m: &MuIRheology, p: f64, shear: f64, friction: impl Fn(f64) 
 mod tests {
     use super::*;
     use crate::particles::Regime;
-    use crate::scene::Rheology;
+    use crate::systems::stress::Rheology;
 
     fn glass_beads() -> ChambonMuIRheology {
         ChambonMuIRheology(MuIRheology::new(&Rheology::glass_beads(), 1500.0).unwrap())

@@ -7,29 +7,59 @@
 //! (`papanastasiou1987_bingham.rs`, whose yield term this shares). Only material particles
 //! are evaluated.
 //!
-//! The slot's system is `stress::shear_rate_stress::<HerschelBulkleyRheology>`: reads
-//! HerschelBulkleyRheology, Kinds, StrainRates; writes Viscosities (material particles).
+//! The slot's system is `stress::shear_rate_stress::<HerschelBulkley>`.
 
-use crate::systems::stress::ShearRateLaw;
-use crate::systems::stress::papanastasiou1987_bingham::yield_viscosity;
+use crate::systems::motion::ViscosityMean;
+use crate::systems::stress::papanastasiou1987_bingham::{check_yield_stress, yield_viscosity};
+use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot};
 use bevy_ecs::prelude::*;
+use serde::{Deserialize, Serialize};
 
-/// The constants of a `HerschelBulkley` material (scene `Rheology::HerschelBulkley`).
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
-pub struct HerschelBulkleyRheology {
-    /// K (Pa s^n).
+/// `HerschelBulkley(consistency: .., flow_index: .., yield_stress: .., regularisation: ..,
+/// viscosity_cap: ..)`: every field must be given.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HerschelBulkley {
+    /// Consistency K (Pa s^n), > 0.
     pub consistency: f64,
-    /// n.
+    /// Flow index n, > 0 (n < 1 shear-thinning, n = 1 Bingham).
     pub flow_index: f64,
-    /// tau_y (Pa).
+    /// Yield stress tau_y (Pa), >= 0.
     pub yield_stress: f64,
-    /// Papanastasiou's exponent m (s).
+    /// Papanastasiou's exponent m (s), > 0.
     pub regularisation: f64,
-    /// eta_max (Pa s).
+    /// eta_max (Pa s), > 0: bounds the power law's divergence at rest when n < 1.
     pub viscosity_cap: f64,
 }
 
-impl ShearRateLaw for HerschelBulkleyRheology {
+impl RheologyModel for HerschelBulkley {
+    fn check(&self) -> Result<(), (String, String)> {
+        for (name, value, unit) in [
+            ("consistency", self.consistency, " Pa s^n"),
+            ("flow_index", self.flow_index, ""),
+            ("viscosity_cap", self.viscosity_cap, " Pa s"),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err((name.into(), format!("must be > 0{unit}, got {value}")));
+            }
+        }
+        check_yield_stress(self.yield_stress, self.regularisation)
+    }
+
+    fn install(&self, slot: &mut StressSlot) {
+        slot.add_shear_rate_law(*self, "Herschel-Bulkley stress");
+    }
+
+    fn initial_viscosity(&self) -> f64 {
+        self.viscosity(0.0)
+    }
+
+    fn viscosity_mean(&self) -> ViscosityMean {
+        ViscosityMean::Harmonic
+    }
+}
+
+impl ShearRateLaw for HerschelBulkley {
     /// eta at strain-rate norm `shear` (1/s), Pa s. At |eps| = 0, |eps|^(n-1) is +inf for
     /// n < 1 (so eta_max), 1 for n = 1 and 0 for n > 1, the limits of the law.
     #[inline]
@@ -42,9 +72,9 @@ impl ShearRateLaw for HerschelBulkleyRheology {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::systems::stress::papanastasiou1987_bingham::BinghamRheology;
+    use crate::systems::stress::papanastasiou1987_bingham::Bingham;
 
-    const THINNING: HerschelBulkleyRheology = HerschelBulkleyRheology {
+    const THINNING: HerschelBulkley = HerschelBulkley {
         consistency: 2.0,
         flow_index: 0.5,
         yield_stress: 75.0,
@@ -62,7 +92,7 @@ mod tests {
         assert_eq!(THINNING.viscosity(0.0), 1e4);
         assert_eq!(THINNING.viscosity(1e-6), 1e4);
         // Shear-thickening without a yield stress: 3 |eps|^0.5 at |eps| = 4, 0 at rest.
-        let thickening = HerschelBulkleyRheology {
+        let thickening = HerschelBulkley {
             consistency: 3.0,
             flow_index: 1.5,
             yield_stress: 0.0,
@@ -74,12 +104,12 @@ mod tests {
 
     #[test]
     fn flow_index_one_is_bingham() {
-        let bingham = BinghamRheology {
+        let bingham = Bingham {
             plastic_viscosity: 15.0,
             yield_stress: 75.0,
             regularisation: 200.0,
         };
-        let law = HerschelBulkleyRheology {
+        let law = HerschelBulkley {
             consistency: 15.0,
             flow_index: 1.0,
             viscosity_cap: 1e9,

@@ -14,20 +14,218 @@
 //! `ExtrapolatedShear`): then boundary particles are evaluated too, at their extrapolated
 //! pressure and their strain rate (`systems/stress/strain_rate.rs` says which).
 //!
-//! Reads: MuIRheology, SolverParameters, Kinds, Pressures (p^k, from the previous step), StrainRates. Writes:
-//! Viscosities, FrictionFactors, InertialNumbers, FlowRegimes (material particles).
+//! The scene's `MuI(..)` ([`MuI`]) also chooses the regularisation, whose law runs in the same
+//! system, [`mu_i_stress`]: `chambon2011_mu_i.rs` and `barker_gray2017_mu_i.rs`.
 
 use crate::parameters::SolverParameters;
 use crate::particles::{
     FlowRegimes, FrictionFactors, InertialNumbers, Kind, Kinds, Pressures, Regime, StrainRates,
     SymmetricTensor, Viscosities,
 };
-use crate::scene::Rheology;
+use crate::particles::ColumnRegistry;
+use crate::schedule::Stage;
 use crate::systems::CHUNK;
+use crate::systems::stress::barker_gray2017_mu_i::{BarkerGrayMuIRheology, well_posed_threshold};
+use crate::systems::stress::chambon2011_mu_i::ChambonMuIRheology;
+use crate::systems::stress::{Rheology, RheologyModel, StressSlot, strain_rate};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
-/// The rheology's constants (scene `Rheology::MuI`), with the grain density resolved.
+/// `MuI(..)`: every constant defaults to the glass beads of Jop et al. 2006, so `MuI()` is
+/// those beads; give a field to override it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MuI {
+    /// Static (minimum, I -> 0) friction coefficient mu_s. Default: tan 20.9 deg = 0.38186.
+    #[serde(default = "defaults::mu_s")]
+    pub mu_s: f64,
+    /// Limiting (maximum, I -> infinity) friction coefficient mu_2. Default: tan 32.76 deg
+    /// = 0.64347.
+    #[serde(default = "defaults::mu_2")]
+    pub mu_2: f64,
+    /// Inertial number I0 at which mu is halfway between mu_s and mu_2. Default: 0.279.
+    #[serde(default = "defaults::i0")]
+    pub i0: f64,
+    /// Grain diameter d (m). Default: 0.002.
+    #[serde(default = "defaults::grain_diameter")]
+    pub grain_diameter: f64,
+    /// Solid volume fraction phi: the grain density is rho / phi. Default: 0.6.
+    #[serde(default = "defaults::solid_fraction")]
+    pub solid_fraction: f64,
+    /// Viscosity cap eta_t (Pa s) of eq. 20, and eta_max of the other regularisations.
+    /// Default: 500.
+    #[serde(default = "defaults::viscosity_cap")]
+    pub viscosity_cap: f64,
+    /// How the viscosity mu p / |eps|, which diverges as |eps| -> 0, is bounded (and,
+    /// for `BarkerGray2017`, which friction curve holds at small I). Default: `Reference`.
+    #[serde(default)]
+    pub regularisation: MuIRegularisation,
+}
+
+/// How a mu(I) material's viscosity mu p / |eps| is kept finite where |eps| -> 0, all with
+/// the `viscosity_cap` of the rheology.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum MuIRegularisation {
+    /// The reference's eq. 20: eta = eta_t where mu_s p / |eps| > eta_t, mu(I) p / |eps|
+    /// otherwise (this file).
+    #[default]
+    Reference,
+    /// The maximum-viscosity regularisation of Chambon et al. (2011):
+    /// eta = min(mu(I) p / |eps|, eta_max), continuous where eq. 20 jumps
+    /// (`chambon2011_mu_i.rs`).
+    Chambon2011,
+    /// The partially regularised mu(I) of Barker & Gray (2017, JFM 828): below the inertial
+    /// number I_N where Jop's curve turns ill-posed, mu(I) = sqrt(alpha / ln(A / I)), A set
+    /// for continuity at I_N; eta = min(mu(I) p / |eps|, eta_max)
+    /// (`barker_gray2017_mu_i.rs`).
+    BarkerGray2017 {
+        /// alpha of the low-I curve, in (0, 2) (the curve is well-posed only for alpha < 2).
+        /// Default: 1.9 (Barker & Gray 2017).
+        #[serde(default = "defaults::barker_gray_alpha")]
+        alpha: f64,
+    },
+}
+
+mod defaults {
+    // Glass beads of Jop, Forterre & Pouliquen (2006), used for every case of the thesis.
+    pub fn mu_s() -> f64 {
+        20.9_f64.to_radians().tan()
+    }
+    pub fn mu_2() -> f64 {
+        32.76_f64.to_radians().tan()
+    }
+    pub fn i0() -> f64 {
+        0.279
+    }
+    pub fn grain_diameter() -> f64 {
+        0.002
+    }
+    pub fn solid_fraction() -> f64 {
+        0.6
+    }
+    pub fn viscosity_cap() -> f64 {
+        500.0
+    }
+    pub fn barker_gray_alpha() -> f64 {
+        1.9
+    }
+}
+
+impl Default for MuI {
+    /// The glass beads of Jop et al. 2006 with the reference's regularisation.
+    fn default() -> Self {
+        Self {
+            mu_s: defaults::mu_s(),
+            mu_2: defaults::mu_2(),
+            i0: defaults::i0(),
+            grain_diameter: defaults::grain_diameter(),
+            solid_fraction: defaults::solid_fraction(),
+            viscosity_cap: defaults::viscosity_cap(),
+            regularisation: MuIRegularisation::Reference,
+        }
+    }
+}
+
+impl RheologyModel for MuI {
+    fn check(&self) -> Result<(), (String, String)> {
+        let fail = |field: &str, message: String| Err((field.to_string(), message));
+        let MuI {
+            mu_s, mu_2, i0, ..
+        } = *self;
+        if !(mu_s.is_finite() && mu_s > 0.0) {
+            return fail("mu_s", format!("must be > 0, got {mu_s}"));
+        }
+        if !(mu_2.is_finite() && mu_2 > mu_s) {
+            return fail("mu_2", format!("must exceed mu_s = {mu_s}, got {mu_2}"));
+        }
+        let positive = [
+            ("i0", i0, ""),
+            ("grain_diameter", self.grain_diameter, " m"),
+            ("viscosity_cap", self.viscosity_cap, " Pa s"),
+        ];
+        for (name, value, unit) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return fail(name, format!("must be > 0{unit}, got {value}"));
+            }
+        }
+        let phi = self.solid_fraction;
+        if !(phi > 0.0 && phi <= 1.0) {
+            return fail("solid_fraction", format!("must lie in (0, 1], got {phi}"));
+        }
+        if let MuIRegularisation::BarkerGray2017 { alpha } = self.regularisation {
+            if !(alpha > 0.0 && alpha < 2.0) {
+                return fail("regularisation.alpha", format!("must lie in (0, 2), got {alpha}"));
+            }
+            if well_posed_threshold(mu_s, mu_2, i0).is_none() {
+                return fail(
+                    "regularisation",
+                    format!(
+                        "Jop's curve with mu_s = {mu_s}, mu_2 = {mu_2}, I0 = {i0} is nowhere well-posed: there is no I_N to regularise below"
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn install(&self, slot: &mut StressSlot) {
+        let constants = self.constants(slot.bulk_density);
+        let schedule = &mut *slot.schedule;
+        match self.regularisation {
+            MuIRegularisation::Reference => {
+                slot.world.insert_resource(constants);
+                schedule.add(Stage::Stress, "mu(I) stress", mu_i_stress::<MuIRheology>);
+            }
+            MuIRegularisation::Chambon2011 => {
+                slot.world.insert_resource(ChambonMuIRheology(constants));
+                schedule.add(
+                    Stage::Stress,
+                    "mu(I) stress, Chambon et al. 2011 cap",
+                    mu_i_stress::<ChambonMuIRheology>,
+                );
+            }
+            MuIRegularisation::BarkerGray2017 { alpha } => {
+                let law = BarkerGrayMuIRheology::with_alpha(constants, alpha).expect("scene validation found I_N");
+                slot.world.insert_resource(law);
+                schedule.add(
+                    Stage::Stress,
+                    "mu(I) stress, Barker & Gray 2017 partial regularisation",
+                    mu_i_stress::<BarkerGrayMuIRheology>,
+                );
+            }
+        }
+        let (world, n) = (&mut *slot.world, slot.particles);
+        ColumnRegistry::insert(world, StrainRates(vec![SymmetricTensor::default(); n]));
+        ColumnRegistry::insert(world, Viscosities(vec![self.viscosity_cap; n]));
+        ColumnRegistry::insert(world, FrictionFactors(vec![0.0; n]));
+        ColumnRegistry::insert(world, InertialNumbers(vec![0.0; n]));
+        ColumnRegistry::insert(world, FlowRegimes(vec![Regime::QuasiStatic; n]));
+        schedule.add(Stage::StrainRate, "strain rate", strain_rate::strain_rate);
+    }
+
+    fn initial_viscosity(&self) -> f64 {
+        self.viscosity_cap
+    }
+}
+
+impl MuI {
+    /// The law's constants in a material of bulk density `bulk_density` (kg/m^3).
+    pub fn constants(&self, bulk_density: f64) -> MuIRheology {
+        MuIRheology {
+            mu_s: self.mu_s,
+            mu_2: self.mu_2,
+            i0: self.i0,
+            grain_diameter: self.grain_diameter,
+            solid_fraction: self.solid_fraction,
+            grain_density: bulk_density / self.solid_fraction,
+            viscosity_cap: self.viscosity_cap,
+        }
+    }
+}
+
+/// The rheology's constants ([`MuI`]), with the grain density resolved.
 #[derive(Resource, Clone, Debug, PartialEq)]
 pub struct MuIRheology {
     pub mu_s: f64,
@@ -56,27 +254,10 @@ impl MuIRheology {
     /// The constants of a mu(I) `rheology` in a material of bulk density `bulk_density`;
     /// `None` for another rheology.
     pub fn new(rheology: &Rheology, bulk_density: f64) -> Option<Self> {
-        let Rheology::MuI {
-            mu_s,
-            mu_2,
-            i0,
-            grain_diameter,
-            solid_fraction,
-            viscosity_cap,
-            ..
-        } = *rheology
-        else {
-            return None;
-        };
-        Some(Self {
-            mu_s,
-            mu_2,
-            i0,
-            grain_diameter,
-            solid_fraction,
-            grain_density: bulk_density / solid_fraction,
-            viscosity_cap,
-        })
+        match rheology {
+            Rheology::MuI(mu_i) => Some(mu_i.constants(bulk_density)),
+            _ => None,
+        }
     }
 
     /// mu(I) (eq. 16); `f64::INFINITY` gives mu_2.

@@ -1,132 +1,121 @@
-//! Stage 3: the stress slot. The scene's rheology chooses which system fills it; each
-//! rheology lives in a file named after its model (and paper, where there is one) and writes
-//! the effective viscosity eta of every particle into `Viscosities`, which the predictor
-//! turns into the stress divergence. A new rheology adds a file here, a variant to
-//! `scene::Rheology`, and one arm each to [`install`] and [`initial_viscosity`]; no other
-//! system changes.
+//! The `StrainRate` and `Stress` stages: the stress slot. The scene's rheology chooses which system fills it; each
+//! rheology writes the effective viscosity eta of every particle into `Viscosities`, which
+//! the predictor turns into the stress divergence.
+//!
+//! A rheology is one file here, named after its model and paper: its parameters (the
+//! scene's `material.rheology` variant, with their defaults), their range checks, its
+//! system, its viscosity at the start and what it installs, through [`RheologyModel`]; and
+//! one line in [`Rheology`]'s list below. `docs/extending.md` walks through adding one.
 
-pub mod barker_gray2017_mu_i;
-pub mod chambon2011_mu_i;
-pub mod herschel_bulkley1926_papanastasiou;
-pub mod jop2006_mu_i;
-pub mod newtonian;
-pub mod papanastasiou1987_bingham;
-pub mod strain_rate;
-
-use crate::parameters::SolverParameters;
-use crate::particles::{
-    ColumnRegistry, FlowRegimes, FrictionFactors, InertialNumbers, Kind, Kinds, Regime, StrainRates,
-    SymmetricTensor, Viscosities,
-};
-use crate::scene::{MuIRegularisation, Rheology};
-use crate::schedule::{Stage, StepSchedule};
-use crate::systems::CHUNK;
-use bevy_ecs::prelude::*;
-use rayon::prelude::*;
-
-/// Adds the rheology's columns to `world` and its systems to the stress slot of `schedule`.
-/// `Inviscid` adds nothing.
-pub fn install(
-    rheology: &Rheology,
-    bulk_density: f64,
-    particles: usize,
-    world: &mut World,
-    schedule: &mut StepSchedule,
-) {
-    match *rheology {
-        Rheology::Inviscid => {}
-        Rheology::Newtonian { viscosity } => {
-            world.insert_resource(newtonian::NewtonianViscosity(viscosity));
-            ColumnRegistry::insert(world, Viscosities(vec![viscosity; particles]));
-            schedule.add(Stage::Stress, "newtonian stress", newtonian::newtonian_stress);
-        }
-        Rheology::MuI {
-            viscosity_cap,
-            ref regularisation,
-            ..
-        } => {
-            let constants = jop2006_mu_i::MuIRheology::new(rheology, bulk_density).expect("a mu(I) rheology");
-            match regularisation {
-                MuIRegularisation::Reference => {
-                    world.insert_resource(constants);
-                    schedule.add(
-                        Stage::Stress,
-                        "mu(I) stress",
-                        jop2006_mu_i::mu_i_stress::<jop2006_mu_i::MuIRheology>,
-                    );
-                }
-                MuIRegularisation::Chambon2011 => {
-                    world.insert_resource(chambon2011_mu_i::ChambonMuIRheology(constants));
-                    schedule.add(
-                        Stage::Stress,
-                        "mu(I) stress, Chambon et al. 2011 cap",
-                        jop2006_mu_i::mu_i_stress::<chambon2011_mu_i::ChambonMuIRheology>,
-                    );
-                }
-                MuIRegularisation::BarkerGray2017 { .. } => {
-                    let law = barker_gray2017_mu_i::BarkerGrayMuIRheology::new(rheology, bulk_density)
-                        .expect("scene validation found I_N");
-                    world.insert_resource(law);
-                    schedule.add(
-                        Stage::Stress,
-                        "mu(I) stress, Barker & Gray 2017 partial regularisation",
-                        jop2006_mu_i::mu_i_stress::<barker_gray2017_mu_i::BarkerGrayMuIRheology>,
-                    );
-                }
-            }
-            let at_rest = viscosity_cap;
-            ColumnRegistry::insert(world, StrainRates(vec![SymmetricTensor::default(); particles]));
-            ColumnRegistry::insert(world, Viscosities(vec![at_rest; particles]));
-            ColumnRegistry::insert(world, FrictionFactors(vec![0.0; particles]));
-            ColumnRegistry::insert(world, InertialNumbers(vec![0.0; particles]));
-            ColumnRegistry::insert(world, FlowRegimes(vec![Regime::QuasiStatic; particles]));
-            schedule.add(Stage::StrainRate, "strain rate", strain_rate::strain_rate);
-        }
-        Rheology::Bingham {
-            plastic_viscosity,
-            yield_stress,
-            regularisation,
-        } => {
-            let law = papanastasiou1987_bingham::BinghamRheology {
-                plastic_viscosity,
-                yield_stress,
-                regularisation,
-            };
-            install_shear_rate_law(world, schedule, particles, law, "Bingham stress");
-        }
-        Rheology::HerschelBulkley {
-            consistency,
-            flow_index,
-            yield_stress,
-            regularisation,
-            viscosity_cap,
-        } => {
-            let law = herschel_bulkley1926_papanastasiou::HerschelBulkleyRheology {
-                consistency,
-                flow_index,
-                yield_stress,
-                regularisation,
-                viscosity_cap,
-            };
-            install_shear_rate_law(world, schedule, particles, law, "Herschel-Bulkley stress");
-        }
+crate::struct_variants! {
+    /// The rheology scheduled in the stress slot: a scene's `material.rheology`. `Inviscid`
+    /// has no deviatoric stress: neither strain-rate nor stress systems are scheduled.
+    pub enum Rheology: dyn RheologyModel [Inviscid] {
+        Newtonian(newtonian::Newtonian),
+        MuI(jop2006_mu_i::MuI),
+        Bingham(papanastasiou1987_bingham::Bingham),
+        HerschelBulkley(herschel_bulkley1926_papanastasiou::HerschelBulkley),
+        PowerLaw(power_law::PowerLaw),
     }
 }
 
-/// The columns, the strain-rate system and the stress system `name` of a law eta(|eps|),
-/// every particle starting at its viscosity at rest.
-fn install_shear_rate_law<L: ShearRateLaw>(
-    world: &mut World,
-    schedule: &mut StepSchedule,
-    particles: usize,
-    law: L,
-    name: &'static str,
-) {
-    ColumnRegistry::insert(world, StrainRates(vec![SymmetricTensor::default(); particles]));
-    ColumnRegistry::insert(world, Viscosities(vec![law.viscosity(0.0); particles]));
-    world.insert_resource(law);
-    schedule.add(Stage::StrainRate, "strain rate", strain_rate::strain_rate);
-    schedule.add(Stage::Stress, name, shear_rate_stress::<L>);
+// The regularisations of `MuI`, chosen by its `regularisation` field, and the strain rate.
+pub mod barker_gray2017_mu_i;
+pub mod chambon2011_mu_i;
+pub mod strain_rate;
+
+use crate::parameters::SolverParameters;
+use crate::particles::{ColumnRegistry, Kind, Kinds, StrainRates, SymmetricTensor, Viscosities};
+use crate::schedule::{Stage, StepSchedule};
+use crate::systems::CHUNK;
+use crate::systems::motion::ViscosityMean;
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+/// What a rheology's parameters provide.
+pub trait RheologyModel {
+    /// Range checks: the offending field, relative to `material.rheology`, and why.
+    fn check(&self) -> Result<(), (String, String)>;
+    /// Inserts the law's resources and the columns it writes, and schedules its system in
+    /// `Stage::Stress` (and the strain rate in `Stage::StrainRate` if it needs eps).
+    fn install(&self, slot: &mut StressSlot);
+    /// The largest viscosity the law gives at the start (Pa s), against which a fixed time
+    /// step is checked before the run.
+    fn initial_viscosity(&self) -> f64;
+    /// The pair viscosity the law is measured with (why: `systems/motion/viscous_solve.rs`):
+    /// harmonic for yield-stress fluids, arithmetic otherwise.
+    fn viscosity_mean(&self) -> ViscosityMean {
+        ViscosityMean::Arithmetic
+    }
+}
+
+/// Where a rheology installs itself.
+pub struct StressSlot<'a> {
+    pub world: &'a mut World,
+    pub schedule: &'a mut StepSchedule,
+    /// Particles of every kind: the length of each column.
+    pub particles: usize,
+    /// The material's bulk density rho (kg/m^3).
+    pub bulk_density: f64,
+}
+
+impl StressSlot<'_> {
+    /// The columns, the strain-rate system and the stress system `name` of a law eta(|eps|),
+    /// every particle starting at its viscosity at rest.
+    pub fn add_shear_rate_law<L: ShearRateLaw>(&mut self, law: L, name: &'static str) {
+        let n = self.particles;
+        ColumnRegistry::insert(self.world, StrainRates(vec![SymmetricTensor::default(); n]));
+        ColumnRegistry::insert(self.world, Viscosities(vec![law.viscosity(0.0); n]));
+        self.world.insert_resource(law);
+        self.schedule
+            .add(Stage::StrainRate, "strain rate", strain_rate::strain_rate);
+        self.schedule.add(Stage::Stress, name, shear_rate_stress::<L>);
+    }
+}
+
+impl Rheology {
+    /// Adds the rheology's columns to `world` and its systems to the stress slot of
+    /// `schedule`. `Inviscid` adds nothing.
+    pub fn install(
+        &self,
+        bulk_density: f64,
+        particles: usize,
+        world: &mut World,
+        schedule: &mut StepSchedule,
+    ) {
+        if let Some(law) = self.params() {
+            law.install(&mut StressSlot {
+                world,
+                schedule,
+                particles,
+                bulk_density,
+            });
+        }
+    }
+
+    /// The range checks of the rheology's parameters: the offending field's path and why.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        self.params().map_or(Ok(()), |law| {
+            law.check()
+                .map_err(|(field, message)| (format!("material.rheology.{field}"), message))
+        })
+    }
+
+    /// The largest viscosity the rheology gives at the start (Pa s).
+    pub fn initial_viscosity(&self) -> f64 {
+        self.params().map_or(0.0, |law| law.initial_viscosity())
+    }
+
+    /// The pair viscosity the rheology is measured with.
+    pub fn viscosity_mean(&self) -> ViscosityMean {
+        self.params()
+            .map_or(ViscosityMean::Arithmetic, |law| law.viscosity_mean())
+    }
+
+    /// The mu(I) rheology of glass beads (Jop et al. 2006), every constant at its default.
+    pub fn glass_beads() -> Rheology {
+        Rheology::MuI(jop2006_mu_i::MuI::default())
+    }
 }
 
 /// A rheology whose viscosity depends on the strain-rate norm |eps| alone (Bingham,
@@ -139,8 +128,6 @@ pub trait ShearRateLaw: Resource {
 /// The stress slot of a [`ShearRateLaw`]: eta = law(|eps|) on every material particle (at a
 /// wall the viscous operator uses the material particle's own viscosity), and on boundary
 /// particles too where walls hold a stress (`WallModel::Extrapolated`, `ExtrapolatedShear`).
-///
-/// Reads: L, SolverParameters, Kinds, StrainRates. Writes: Viscosities.
 pub fn shear_rate_stress<L: ShearRateLaw>(
     law: Res<L>,
     params: Res<SolverParameters>,
@@ -157,33 +144,4 @@ pub fn shear_rate_stress<L: ShearRateLaw>(
                 *eta = law.viscosity(strain_rates[i].norm());
             }
         });
-}
-
-/// The largest viscosity the rheology gives at the start (Pa s), for checking a fixed time
-/// step against the viscous limit before the run.
-pub fn initial_viscosity(rheology: &Rheology) -> f64 {
-    match *rheology {
-        Rheology::Inviscid => 0.0,
-        Rheology::Newtonian { viscosity } => viscosity,
-        Rheology::MuI { viscosity_cap, .. } => viscosity_cap,
-        Rheology::Bingham {
-            plastic_viscosity,
-            yield_stress,
-            regularisation,
-        } => plastic_viscosity + yield_stress * regularisation,
-        Rheology::HerschelBulkley {
-            consistency,
-            flow_index,
-            yield_stress,
-            regularisation,
-            viscosity_cap,
-        } => herschel_bulkley1926_papanastasiou::HerschelBulkleyRheology {
-            consistency,
-            flow_index,
-            yield_stress,
-            regularisation,
-            viscosity_cap,
-        }
-        .viscosity(0.0),
-    }
 }

@@ -7,24 +7,65 @@
 //! the exact law is rigid. Only material particles are evaluated: at a wall the viscous
 //! operator uses the material particle's own viscosity.
 //!
-//! The slot's system is `stress::shear_rate_stress::<BinghamRheology>`: reads
-//! BinghamRheology, Kinds, StrainRates; writes Viscosities (material particles).
+//! The slot's system is `stress::shear_rate_stress::<Bingham>`.
 
-use crate::systems::stress::ShearRateLaw;
+use crate::systems::motion::ViscosityMean;
+use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot};
 use bevy_ecs::prelude::*;
+use serde::{Deserialize, Serialize};
 
-/// The constants of a `Bingham` material (scene `Rheology::Bingham`).
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
-pub struct BinghamRheology {
-    /// eta_p (Pa s).
+/// `Bingham(plastic_viscosity: .., yield_stress: .., regularisation: ..)`: every field must
+/// be given.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bingham {
+    /// Plastic viscosity eta_p (Pa s), >= 0.
     pub plastic_viscosity: f64,
-    /// tau_y (Pa).
+    /// Yield stress tau_y (Pa), >= 0.
     pub yield_stress: f64,
-    /// Papanastasiou's exponent m (s).
+    /// Papanastasiou's exponent m (s), > 0: the regularised law departs from Bingham's
+    /// where |eps| is below a few 1 / m.
     pub regularisation: f64,
 }
 
-impl ShearRateLaw for BinghamRheology {
+impl RheologyModel for Bingham {
+    fn check(&self) -> Result<(), (String, String)> {
+        let eta = self.plastic_viscosity;
+        if !(eta.is_finite() && eta >= 0.0) {
+            return Err(("plastic_viscosity".into(), format!("must be >= 0 Pa s, got {eta}")));
+        }
+        check_yield_stress(self.yield_stress, self.regularisation)
+    }
+
+    fn install(&self, slot: &mut StressSlot) {
+        slot.add_shear_rate_law(*self, "Bingham stress");
+    }
+
+    fn initial_viscosity(&self) -> f64 {
+        self.viscosity(0.0)
+    }
+
+    fn viscosity_mean(&self) -> ViscosityMean {
+        ViscosityMean::Harmonic
+    }
+}
+
+/// The range checks of a yield stress and its Papanastasiou exponent (Bingham and
+/// Herschel-Bulkley).
+pub fn check_yield_stress(yield_stress: f64, regularisation: f64) -> Result<(), (String, String)> {
+    if !(yield_stress.is_finite() && yield_stress >= 0.0) {
+        return Err(("yield_stress".into(), format!("must be >= 0 Pa, got {yield_stress}")));
+    }
+    if !(regularisation.is_finite() && regularisation > 0.0) {
+        return Err((
+            "regularisation".into(),
+            format!("Papanastasiou's exponent m must be > 0 s, got {regularisation}"),
+        ));
+    }
+    Ok(())
+}
+
+impl ShearRateLaw for Bingham {
     /// eta at strain-rate norm `shear` (1/s), Pa s.
     #[inline]
     fn viscosity(&self, shear: f64) -> f64 {
@@ -50,7 +91,7 @@ pub fn yield_viscosity(yield_stress: f64, regularisation: f64, shear: f64) -> f6
 mod tests {
     use super::*;
 
-    const LAW: BinghamRheology = BinghamRheology {
+    const LAW: Bingham = Bingham {
         plastic_viscosity: 15.0,
         yield_stress: 75.0,
         regularisation: 200.0,

@@ -47,13 +47,6 @@
 //! cost a query each. This matters most where walls are most of the particles, as in the
 //! shipped column collapse (57 % of its particles in the walls; docs/performance.md, "Where
 //! the time goes").
-//!
-//! Reads: SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, WallOffsets,
-//! WallFrictions and WallGrips (if the scene has a wall that is not no-slip, one of Coulomb
-//! friction). Writes: StrainRates (material particles, and boundary particles where
-//! walls hold a stress), PairSumBuffer (the pair sums) and its buffers
-//! (`StrainRateScratch`, a `Local` sized once: the running counts, the Shepard means of
-//! `WallModel::ExtrapolatedShear`).
 
 use crate::grid::{NeighbourGrid, PairSumBuffer};
 use crate::kernel::DIMENSIONS;

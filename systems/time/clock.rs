@@ -1,6 +1,4 @@
 //! Advances the clock at the end of a step: t^{k+1} = t^k + dt.
-//!
-//! Writes: SimClock.
 
 use crate::parameters::SimClock;
 use bevy_ecs::prelude::*;

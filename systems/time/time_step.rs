@@ -12,16 +12,14 @@
 //! end of the run, unless that cuts it below 1e-6 of the acoustic step (`DEADLINE_FLOOR`).
 //! A fixed dt from the scene is checked against the same limits; breaking one raises a
 //! warning once.
-//!
-//! Reads: SolverParameters, Kinds, Velocities, Viscosities (if a rheology is scheduled),
-//! OutputClock (if recording). Writes: SimClock (dt, limit), Warnings.
 
 use crate::parameters::{SimClock, SolverParameters, TimeStepLimit, Warnings};
 use crate::particles::{Kind, Kinds, Velocities, Viscosities};
-use crate::scene::{StressDivergence, TimeStep, ViscousTerm};
 use crate::systems::CHUNK;
+use crate::systems::motion::{StressDivergence, ViscousTerm};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// The shortest step a deadline (the next output, the end of the run) may cut a step to, as
 /// a fraction of the larger of the step and the acoustic one.
@@ -118,4 +116,14 @@ pub fn choose_time_step(
     }
     clock.dt = dt;
     clock.limit = why;
+}
+
+/// How the time step is chosen.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum TimeStep {
+    /// The largest step allowed by the acoustic, viscous, body-force and advection limits.
+    #[default]
+    Adaptive,
+    /// A fixed step (s); refused if it breaks a limit known before the run.
+    Fixed(f64),
 }

@@ -91,8 +91,8 @@ pub fn final_surface(sim: &Simulation) -> Result<Profile, String> {
 }
 
 fn grain_diameter(scene: &Scene) -> Result<f64, String> {
-    match scene.material.rheology {
-        Rheology::MuI { grain_diameter, .. } => Ok(grain_diameter),
+    match &scene.material.rheology {
+        Rheology::MuI(mu_i) => Ok(mu_i.grain_diameter),
         _ => Err("the case's material is mu(I)".into()),
     }
 }

@@ -114,8 +114,8 @@ fn scales(scene: &Scene) -> Result<(f64, f64), String> {
         Some(crate::scene::Block::Rectangle { max, .. }) => max.1,
         _ => return Err("the column is the scene's first block, a Rectangle".into()),
     };
-    match scene.material.rheology {
-        Rheology::MuI { grain_diameter, .. } => Ok((height, grain_diameter)),
+    match &scene.material.rheology {
+        Rheology::MuI(mu_i) => Ok((height, mu_i.grain_diameter)),
         _ => Err("the case's material is mu(I)".into()),
     }
 }
