@@ -160,7 +160,7 @@ pub enum ParticleField {
 }
 
 impl ParticleField {
-    /// The recorded point field it draws (`src/recording.rs`).
+    /// The recorded point field it draws (`src/recording/mod.rs`).
     pub fn point_field(self) -> &'static str {
         match self {
             ParticleField::Speed => "speed",

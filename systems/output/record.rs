@@ -4,7 +4,7 @@
 //! scalars (kinetic energy, maximum speed, maximum density error, particle counts, the last
 //! implicit viscous solve's CG iterations and residual, and the material particles lost
 //! through the domain's open sides once there are any) into the MCAP recording
-//! (`src/recording.rs`).
+//! (`src/recording/`).
 //!
 //! The density error is that of the number density that feeds the equation of state: n*,
 //! or the continuity density where the scene asks for it.
