@@ -73,7 +73,7 @@ macro_rules! struct_variants {
                     }
                     fn visit_enum<A: serde::de::EnumAccess<'de>>(self, data: A) -> Result<$name, A::Error> {
                         use serde::de::VariantAccess as _;
-                        let (tag, variant): (String, _) = data.variant()?;
+                        let ($crate::struct_variants::Tag(tag), variant) = data.variant()?;
                         match tag.as_str() {
                             $( stringify!($unit) => variant.unit_variant().map(|()| $name::$unit), )*
                             $( stringify!($variant) => variant
@@ -87,6 +87,25 @@ macro_rules! struct_variants {
             }
         }
     };
+}
+
+/// A variant's name, read as an identifier (RON reads a `String` only from a quoted string).
+pub struct Tag(pub String);
+
+impl<'de> Deserialize<'de> for Tag {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Name;
+        impl Visitor<'_> for Name {
+            type Value = Tag;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a variant's name")
+            }
+            fn visit_str<E: de::Error>(self, name: &str) -> Result<Tag, E> {
+                Ok(Tag(name.to_string()))
+            }
+        }
+        deserializer.deserialize_identifier(Name)
+    }
 }
 
 /// Reads a struct variant's fields as the parameter struct `T`.

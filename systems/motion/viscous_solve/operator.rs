@@ -6,7 +6,7 @@ use crate::grid::NeighbourGrid;
 use crate::kernel::Kernel;
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, WallFrictions, WallGrips};
-use crate::scene::{StressDivergence, ViscosityMean};
+use crate::systems::motion::{StressDivergence, ViscosityMean};
 use glam::DVec2;
 
 /// The viscous Laplacian on the current positions, without its coefficient.
