@@ -1,11 +1,12 @@
 //! Checkpoints: everything a run needs to go on as if it had never stopped, so that a resumed
 //! run is bit-identical to an uninterrupted one, its recording included.
 //!
-//! A checkpoint holds the resolved scene, every particle column the scene's systems use
-//! (through [`ColumnRegistry`]), and the few resources that change during a run: the clock,
-//! the gates, the count of particles that left the domain, the probes' sums, the implicit solver's statistics, the output clock and how
-//! many messages the recording had received. Everything else (the neighbour grid, scratch
-//! buffers, the solver's constants) is rebuilt from the scene or recomputed by the next step.
+//! A checkpoint holds the resolved scene, the clock, every particle column the scene's systems
+//! use (through [`ColumnRegistry`]), every other resource that changes during a run (through
+//! [`StateRegistry`]: the gates, the departures, the probes' samples, the implicit solver's
+//! statistics, the output clock) and how many messages the recording had received. Everything
+//! else (the neighbour grid, scratch buffers, the solver's constants) is rebuilt from the
+//! scene or recomputed by the next step.
 //!
 //! The file is `MAGIC`, the format version and a CRC-32 of the payload (little-endian `u32`
 //! each), then the payload in postcard (compact, and exact for `f64`). It is written to a
@@ -15,23 +16,14 @@
 use crate::particles::ColumnRegistry;
 use crate::recording::WrittenMessages;
 use crate::simulation::Simulation;
-use crate::systems::boundaries::departures::Departures;
-use crate::systems::boundaries::gates::Gates;
-use crate::systems::motion::viscous_solve::ViscousSolveStats;
-use crate::systems::output::bottom_pressure::BottomPressures;
-use crate::systems::output::depth_profile::DepthProfiles;
-use crate::systems::output::pressure_sensor::PressureSensors;
+use crate::state::{StateRegistry, state_name};
 use crate::systems::output::record::{OutputClock, Recording};
-use crate::systems::output::runout::Runouts;
-use crate::systems::output::surface_profile::SurfaceProfiles;
-use crate::systems::output::vertical_section::VerticalSections;
-use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::io::Write as _;
 use std::path::Path;
 
 /// Raised whenever what a checkpoint holds changes; a checkpoint of another format is refused.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 const MAGIC: &[u8; 8] = b"TALUSCKP";
 /// Magic, format version and CRC.
 const HEADER_LEN: usize = MAGIC.len() + 8;
@@ -50,22 +42,14 @@ pub struct Checkpoint {
     state: State,
 }
 
-/// The evolving state of a simulation; `None` for a resource the scene does not have.
+/// The evolving state of a simulation.
 #[derive(Serialize, Deserialize)]
 struct State {
     clock: crate::parameters::SimClock,
     /// (column name, encoded values), in registration order.
     columns: Vec<(String, Vec<u8>)>,
-    gates: Option<Gates>,
-    departures: Option<Departures>,
-    probes: Option<DepthProfiles>,
-    sections: Option<VerticalSections>,
-    surfaces: Option<SurfaceProfiles>,
-    bottom_pressures: Option<BottomPressures>,
-    runouts: Option<Runouts>,
-    pressure_sensors: Option<PressureSensors>,
-    viscous: Option<ViscousSolveStats>,
-    output: Option<OutputClock>,
+    /// (state name, encoded value) of every registered state, in registration order.
+    states: Vec<(String, Vec<u8>)>,
     recorded: Option<WrittenMessages>,
 }
 
@@ -95,6 +79,7 @@ impl Checkpoint {
         };
         let columns =
             ColumnRegistry::save_all(world).map_err(|e| format!("cannot encode the columns: {e}"))?;
+        let states = StateRegistry::save_all(world).map_err(|e| format!("cannot encode the state: {e}"))?;
         Ok(Checkpoint {
             talus_version: env!("CARGO_PKG_VERSION").into(),
             scene_ron: scene_ron.into(),
@@ -103,16 +88,7 @@ impl Checkpoint {
             state: State {
                 clock: world.resource::<crate::parameters::SimClock>().clone(),
                 columns,
-                gates: saved(world),
-                departures: saved(world),
-                probes: saved(world),
-                sections: saved(world),
-                surfaces: saved(world),
-                bottom_pressures: saved(world),
-                runouts: saved(world),
-                pressure_sensors: saved(world),
-                viscous: saved(world),
-                output: saved(world),
+                states,
                 recorded,
             },
         })
@@ -140,19 +116,13 @@ impl Checkpoint {
         let world = &mut sim.world;
         let mismatch = |what: &str| format!("the checkpoint does not match its scene: {what}");
         ColumnRegistry::load_all(world, &self.state.columns).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.gates).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.departures).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.probes).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.sections).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.surfaces).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.bottom_pressures).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.runouts).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.pressure_sensors).map_err(|e| mismatch(&e))?;
-        restore(world, &self.state.viscous).map_err(|e| mismatch(&e))?;
-        // A simulation is built without a recording: the output clock comes with the saved one.
-        if let Some(output) = &self.state.output {
-            world.insert_resource(output.clone());
+        // A simulation is built without a recording: a recorded run's output clock is
+        // registered here (last, as it was in the saved run), its value loaded with the rest.
+        let output = state_name::<OutputClock>();
+        if self.state.states.iter().any(|(name, _)| *name == output) {
+            StateRegistry::insert(world, OutputClock::default());
         }
+        StateRegistry::load_all(world, &self.state.states).map_err(|e| mismatch(&e))?;
         let mut clock = world.resource_mut::<crate::parameters::SimClock>();
         let stop_at = clock.stop_at;
         *clock = self.state.clock.clone();
@@ -216,28 +186,5 @@ impl Checkpoint {
         let bytes =
             std::fs::read(path).map_err(|e| format!("cannot read the checkpoint {}: {e}", path.display()))?;
         Checkpoint::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))
-    }
-}
-
-/// A copy of resource `R`, if the world has it.
-fn saved<R: Resource + Clone>(world: &World) -> Option<R> {
-    world.get_resource::<R>().cloned()
-}
-
-/// Replaces resource `R` by its saved value; the saved state must have it exactly when the
-/// world does.
-fn restore<R: Resource + Clone>(world: &mut World, value: &Option<R>) -> Result<(), String> {
-    let name = std::any::type_name::<R>()
-        .rsplit("::")
-        .next()
-        .unwrap_or("a resource");
-    match (world.contains_resource::<R>(), value) {
-        (true, Some(value)) => {
-            world.insert_resource(value.clone());
-            Ok(())
-        }
-        (false, None) => Ok(()),
-        (true, None) => Err(format!("the scene has {name}, the checkpoint does not")),
-        (false, Some(_)) => Err(format!("the checkpoint has {name}, the scene does not")),
     }
 }

@@ -23,6 +23,7 @@ pub mod scene;
 pub mod schedule;
 pub mod setup;
 pub mod simulation;
+pub mod state;
 pub mod struct_variants;
 pub mod study;
 #[path = "../systems/mod.rs"]

@@ -15,6 +15,7 @@ use crate::scene::{
 };
 use crate::schedule::{Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
+use crate::state::StateRegistry;
 use crate::systems::output::bottom_pressure::{self, BottomPressure, BottomPressures};
 use crate::systems::output::depth_profile::{DepthProfileSamples, DepthProfiles};
 use crate::systems::output::pressure_sensor::{self, PressureSensor, PressureSensors};
@@ -161,7 +162,7 @@ impl Simulation {
                     max_iterations,
                 });
                 world.insert_resource(ViscousScratch::new(n, params.lattice.neighbours));
-                world.insert_resource(ViscousSolveStats::default());
+                StateRegistry::insert(&mut world, ViscousSolveStats::default());
                 step.add(
                     Stage::Predictor,
                     "implicit viscous predictor",
@@ -244,10 +245,13 @@ impl Simulation {
                     removed: false,
                 })
                 .collect();
-            world.insert_resource(gates::Gates {
-                gates: gate_states,
-                domain_top: params.domain_max.y,
-            });
+            StateRegistry::insert(
+                &mut world,
+                gates::Gates {
+                    gates: gate_states,
+                    domain_top: params.domain_max.y,
+                },
+            );
             ColumnRegistry::insert(&mut world, GateMembers(particles.gate_members));
             step.add(Stage::Boundaries, "move gates", gates::move_gates);
             step.add(Stage::Boundaries, "remove open gates", gates::remove_open_gates);
@@ -277,7 +281,7 @@ impl Simulation {
         }
         // Last: after the wrap and the wall guard have put back what they put back.
         if remove_departed {
-            world.insert_resource(boundaries::departures::Departures::default());
+            StateRegistry::insert(&mut world, boundaries::departures::Departures::default());
             step.add(
                 Stage::Boundaries,
                 "remove departed particles",
@@ -364,11 +368,8 @@ impl Simulation {
             self.point_fields(),
             "the recorder is created with the simulation's point fields"
         );
-        self.world.insert_resource(record::OutputClock::new(
-            interval,
-            self.time(),
-            self.probe_frame_times.clone(),
-        ));
+        let output = record::OutputClock::new(interval, self.time(), self.probe_frame_times.clone());
+        StateRegistry::insert(&mut self.world, output);
         self.attach_recorder(recorder);
         self.world
             .run_system_once(record::record_frame)
@@ -647,7 +648,7 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
         }
     }
     if !depth.is_empty() {
-        world.insert_resource(DepthProfiles(depth));
+        StateRegistry::insert(world, DepthProfiles(depth));
         step.add(
             Stage::Output,
             "depth profiles",
@@ -655,7 +656,7 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
         );
     }
     if !sections.is_empty() {
-        world.insert_resource(VerticalSections(sections));
+        StateRegistry::insert(world, VerticalSections(sections));
         step.add(
             Stage::Output,
             "vertical sections",
@@ -663,7 +664,7 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
         );
     }
     if !surfaces.is_empty() {
-        world.insert_resource(SurfaceProfiles(surfaces));
+        StateRegistry::insert(world, SurfaceProfiles(surfaces));
         step.add(
             Stage::Output,
             "surface profiles",
@@ -671,7 +672,7 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
         );
     }
     if !bottoms.is_empty() {
-        world.insert_resource(BottomPressures(bottoms));
+        StateRegistry::insert(world, BottomPressures(bottoms));
         step.add(
             Stage::Output,
             "bottom pressures",
@@ -679,11 +680,11 @@ fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, s
         );
     }
     if !runouts.is_empty() {
-        world.insert_resource(Runouts(runouts));
+        StateRegistry::insert(world, Runouts(runouts));
         step.add(Stage::Output, "runouts", runout::sample_runouts);
     }
     if !sensors.is_empty() {
-        world.insert_resource(PressureSensors(sensors));
+        StateRegistry::insert(world, PressureSensors(sensors));
         step.add(
             Stage::Output,
             "pressure sensors",
