@@ -19,10 +19,15 @@
 //! Every system is followed by a lap of the [`StageTimings`] clock (one `Instant::now` a
 //! system a step), so every run knows where its time went (`talus run --profile`). Every
 //! stage runs only while no stop is requested (`interrupt.rs`): one check a stage a step.
+//! What each system reads and writes is bevy's own access metadata ([`DataAccess`],
+//! `talus check`).
 
+use bevy_ecs::component::Components;
 use bevy_ecs::prelude::*;
-use bevy_ecs::schedule::{ScheduleConfigs, SingleThreadedExecutor};
-use bevy_ecs::system::ScheduleSystem;
+use bevy_ecs::query::InvertibleComponentIdSet;
+use bevy_ecs::schedule::{ScheduleConfigs, SingleThreadedExecutor, SystemKey};
+use bevy_ecs::system::{ScheduleSystem, SystemAccess};
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use crate::particles::Kinds;
@@ -64,8 +69,29 @@ pub struct StepSchedule {
     pub schedule: Schedule,
     /// (stage, system name), in the order they run.
     pub systems: Vec<(Stage, &'static str)>,
+    /// The set of each of `systems`, which holds it alone.
+    system_sets: Vec<StageTail>,
     /// Entries (systems and laps) added to each stage so far, for ordering within a stage.
     entries: Vec<(Stage, usize)>,
+}
+
+/// What a scheduled system reads and writes, from bevy's access metadata.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DataAccess {
+    pub stage: Stage,
+    pub system: &'static str,
+    /// The resources it reads and does not write.
+    pub reads: Resources,
+    pub writes: Resources,
+}
+
+/// Some of the world's resources.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Resources {
+    /// Every one: a system that takes the whole world.
+    All,
+    /// These, by their short type names (`Positions`), sorted.
+    Named(Vec<String>),
 }
 
 /// Wall time spent in each scheduled system, in the order of `StepSchedule::systems`.
@@ -117,6 +143,7 @@ impl Default for StepSchedule {
         let mut step = Self {
             schedule,
             systems: Vec::new(),
+            system_sets: Vec::new(),
             entries: Vec::new(),
         };
         step.push(ORDER[0], start_timing.into_configs());
@@ -134,21 +161,24 @@ impl StepSchedule {
         system: impl IntoScheduleConfigs<ScheduleSystem, M>,
     ) {
         let index = self.systems.len();
-        self.push(stage, system.into_configs());
+        let set = self.push(stage, system.into_configs());
         let lap = move |mut timings: ResMut<StageTimings>| timings.lap(index);
         self.push(stage, lap.into_configs());
         self.systems.push((stage, name));
+        self.system_sets.push(set);
     }
 
-    /// Adds an entry to `stage`, after the stage's previous entry.
-    fn push(&mut self, stage: Stage, config: ScheduleConfigs<ScheduleSystem>) {
+    /// Adds an entry to `stage`, after the stage's previous entry; returns the entry's set.
+    fn push(&mut self, stage: Stage, config: ScheduleConfigs<ScheduleSystem>) -> StageTail {
         let position = self.entries.iter().filter(|(s, _)| *s == stage).count();
-        let mut config = config.in_set(stage).in_set(StageTail(stage, position));
+        let set = StageTail(stage, position);
+        let mut config = config.in_set(stage).in_set(set);
         if position > 0 {
             config = config.after(StageTail(stage, position - 1));
         }
         self.schedule.add_systems(config);
         self.entries.push((stage, position));
+        set
     }
 
     /// The schedule as lines "stage: system", in order.
@@ -163,6 +193,76 @@ impl StepSchedule {
         }
         lines
     }
+
+    /// What each system reads and writes, in the order of [`StepSchedule::describe`], as
+    /// bevy records it when it initialises the schedule in `world` (done here if not yet).
+    pub fn data_access(&mut self, world: &mut World) -> Vec<DataAccess> {
+        self.schedule
+            .initialize(world)
+            .unwrap_or_else(|e| panic!("the step's schedule does not build: {e}"));
+        let access: HashMap<SystemKey, &SystemAccess> = self
+            .schedule
+            .systems_with_access()
+            .expect("the schedule is initialised")
+            .map(|(key, system)| (key, system.access()))
+            .collect();
+        let graph = self.schedule.graph();
+        let components = world.components();
+        let mut data = Vec::new();
+        for stage in ORDER {
+            for (&(s, system), &set) in self.systems.iter().zip(&self.system_sets) {
+                if s != stage {
+                    continue;
+                }
+                let key = graph
+                    .systems_in_set(set.intern())
+                    .ok()
+                    .and_then(|keys| keys.first())
+                    .expect("every system is in its own set");
+                let (reads, writes) = match access[key] {
+                    SystemAccess::None => (Resources::Named(Vec::new()), Resources::Named(Vec::new())),
+                    SystemAccess::Exclusive => (Resources::All, Resources::All),
+                    SystemAccess::Shared(set) => {
+                        let access = set.combined_access();
+                        let nothing = InvertibleComponentIdSet::default();
+                        (
+                            short_names(components, access.reads(), access.writes()),
+                            short_names(components, access.writes(), &nothing),
+                        )
+                    }
+                };
+                data.push(DataAccess {
+                    stage,
+                    system,
+                    reads,
+                    writes,
+                });
+            }
+        }
+        data
+    }
+}
+
+/// The short type names of the resources `ids` holds and `leaving_out` does not.
+fn short_names(
+    components: &Components,
+    ids: &InvertibleComponentIdSet,
+    leaving_out: &InvertibleComponentIdSet,
+) -> Resources {
+    let Some(ids) = ids.as_finite_set() else {
+        return Resources::All;
+    };
+    let mut names: Vec<String> = ids
+        .iter()
+        .filter(|&id| !leaving_out.contains(id))
+        .map(|id| {
+            components
+                .get_name(id)
+                .map_or_else(|| format!("{id:?}"), |name| name.shortname().to_string())
+        })
+        .collect();
+    names.sort();
+    Resources::Named(names)
 }
 
 /// The k-th system of a stage, so that systems added to one stage keep their order.

@@ -487,6 +487,12 @@ impl Simulation {
         self.step.describe()
     }
 
+    /// What each scheduled system reads and writes, in the order of [`Simulation::schedule`],
+    /// from bevy's access metadata.
+    pub fn data_access(&mut self) -> Vec<crate::schedule::DataAccess> {
+        self.step.data_access(&mut self.world)
+    }
+
     /// Where the time of the steps so far went: one row per scheduled system, in order.
     pub fn profile(&self) -> Vec<ProfileRow> {
         let timings = self.world.resource::<StageTimings>();
