@@ -19,6 +19,7 @@ pub mod profiles;
 pub mod recording;
 pub mod reference;
 pub mod report;
+pub mod runner;
 pub mod scene;
 pub mod schedule;
 pub mod setup;

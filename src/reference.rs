@@ -1,10 +1,11 @@
 //! A scene's reference (`Scene::reference`) and the errors of a run against it: Bagnold's
 //! uniform layer at a depth probe, or measured surge-front points. [`run_and_measure`] runs a
-//! simulation to its end and returns the errors, the primary measure first.
+//! simulation to its end with a [`Runner`] and returns the errors, the primary measure first.
 
 use crate::particles::{Kind, Kinds, Positions};
 use crate::profiles::{layer_errors, rows, uniform_layer};
-use crate::scene::{Reference, Scene};
+use crate::runner::{Runner, Silent, Stop, Summary};
+use crate::scene::Reference;
 use crate::simulation::Simulation;
 use std::path::Path;
 
@@ -42,23 +43,28 @@ pub fn front_position(sim: &Simulation) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// Runs `sim` (built from `scene`, read from `scene_path`) to the scene's end time and measures
-/// it against the scene's reference. An error says why it cannot be measured.
+/// Runs `sim` with `runner` (built from its scene, read from `scene_path`) to the scene's end
+/// time, sampling it where the reference is measured, and measures it against the scene's
+/// reference. An error says why it cannot be measured.
 pub fn run_and_measure(
-    scene: &Scene,
+    runner: &Runner,
     scene_path: &Path,
     sim: &mut Simulation,
-) -> Result<Vec<Measure>, String> {
+) -> Result<(Summary, Vec<Measure>), String> {
+    let scene = runner.scene();
     let Some(reference) = &scene.reference else {
         return Err(format!(
             "{}: the scene has no `reference` to measure against",
             scene_path.display()
         ));
     };
-    let stopped = |reason: String| format!("the run stopped: {reason}");
+    let stopped = |stop: Stop| match stop {
+        Stop::Halted { reason, .. } => format!("the run stopped: {reason}"),
+        stop => stop.to_string(),
+    };
     match reference {
         Reference::Bagnold { probe } => {
-            sim.run_until(scene.end_time).map_err(stopped)?;
+            let summary = runner.run(sim, &mut Silent).map_err(stopped)?;
             let samples = sim
                 .depth_profiles()
                 .iter()
@@ -69,7 +75,7 @@ pub fn run_and_measure(
             })?;
             let errors = layer_errors(&rows(samples), &layer, scene.particle_spacing)
                 .ok_or_else(|| "reference: the slope gives no steady uniform layer".to_string())?;
-            Ok(vec![
+            let measures = vec![
                 Measure {
                     name: "velocity L2 error",
                     value: errors.velocity_l2,
@@ -86,7 +92,8 @@ pub fn run_and_measure(
                     name: "mu deviation max",
                     value: errors.friction_max,
                 },
-            ])
+            ];
+            Ok((summary, measures))
         }
         Reference::SurgeFront {
             data,
@@ -99,24 +106,25 @@ pub fn run_and_measure(
                 .map_err(|e| format!("reference.data: cannot read {}: {e}", path.display()))?;
             let points = surge_front_points(&text).map_err(|e| format!("{}: {e}", path.display()))?;
             let time_scale = (2.0 * scene.gravity.magnitude / column_width).sqrt();
-            let mut errors = Vec::new();
-            for (t, z) in points {
-                let time = t / time_scale;
-                if z >= *until_z || time > scene.end_time {
-                    continue;
-                }
-                sim.run_until(time).map_err(stopped)?;
-                let measured = (front_position(sim) - origin) / column_width;
-                errors.push((measured - z) / z);
-            }
-            if errors.is_empty() {
+            let (times, fronts): (Vec<f64>, Vec<f64>) = points
+                .into_iter()
+                .map(|(t, z)| (t / time_scale, z))
+                .filter(|&(time, z)| !(z >= *until_z || time > scene.end_time))
+                .unzip();
+            if times.is_empty() {
                 return Err(format!(
                     "reference: no point of {} lies before the end time and below Z = {until_z}",
                     path.display()
                 ));
             }
-            sim.run_until(scene.end_time).map_err(stopped)?;
-            Ok(vec![
+            let mut measured = Vec::with_capacity(times.len());
+            let summary = runner
+                .run_sampled(sim, &mut Silent, &times, &mut |sim| {
+                    measured.push((front_position(sim) - origin) / column_width)
+                })
+                .map_err(stopped)?;
+            let errors: Vec<f64> = measured.iter().zip(&fronts).map(|(m, z)| (m - z) / z).collect();
+            let measures = vec![
                 Measure {
                     name: "front error max",
                     value: errors.iter().fold(0.0, |worst: f64, e| worst.max(e.abs())),
@@ -125,7 +133,8 @@ pub fn run_and_measure(
                     name: "front error mean",
                     value: errors.iter().sum::<f64>() / errors.len() as f64,
                 },
-            ])
+            ];
+            Ok((summary, measures))
         }
     }
 }

@@ -5,11 +5,11 @@
 //! Markdown and a log-log PNG, with each run's probe files in a folder of its own.
 
 use crate::reference::{Measure, run_and_measure};
+use crate::runner::{Output, Runner};
 use crate::scene::Scene;
 use crate::simulation::Simulation;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// One `--vary`: a scene path and its values, in order.
 #[derive(Clone, Debug, PartialEq)]
@@ -84,8 +84,9 @@ impl StudyRun {
 }
 
 /// Runs `scene` (read from `scene_path`, with `overrides` applied first) once per value of
-/// the `variations`; `progress` hears of each run's start and end. With `runs_dir`, run k
-/// writes its probes' files (the profiles behind its measures) into `runs_dir/run_k`.
+/// the `variations`, each with a [`Runner`]; `progress` hears of each run's start and end.
+/// With `runs_dir`, run k writes its probes' files (the profiles behind its measures) into
+/// `runs_dir/run_k`.
 pub fn run_study(
     scene: &Scene,
     scene_path: &Path,
@@ -122,23 +123,17 @@ pub fn run_study(
             varied.join(" "),
             material + wall + ghost
         ));
-        let started = Instant::now();
-        let measures = run_and_measure(&scene, scene_path, &mut sim)
+        let run_dir = runs_dir.map(|dir| dir.join(format!("run_{}", k + 1)));
+        let runner = Runner::new(&scene).writing(run_dir.as_deref().map_or(Output::Nothing, Output::Probes));
+        let (summary, measures) = run_and_measure(&runner, scene_path, &mut sim)
             .map_err(|e| format!("{}: {e}", varied.join(" ")))?;
         let run = StudyRun {
             overrides: varied,
             particles: material + wall + ghost,
             steps: sim.clock().step,
-            wall_seconds: started.elapsed().as_secs_f64(),
+            wall_seconds: summary.wall_seconds,
             measures,
         };
-        if let Some(dir) = runs_dir {
-            let dir = dir.join(format!("run_{}", k + 1));
-            std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-            for probe in crate::probes::write_all(&scene, &sim, &dir) {
-                probe.written.map_err(|e| format!("probe {}: {e}", probe.name))?;
-            }
-        }
         progress(&format!(
             "run {}/{count}: {} steps in {:.1} s, {} = {:.4}",
             k + 1,

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 use talus::reference::run_and_measure;
+use talus::runner::Runner;
 use talus::study::{Variation, csv, markdown, run_study};
 use talus::{Scene, Simulation};
 
@@ -62,7 +63,7 @@ fn a_dam_break_study_measures_each_run_against_martin_and_moyce() {
         // The study's measure is the reference's, of the same run.
         let single = scene.with_overrides(&[format!("particle_spacing={dl}")]).unwrap();
         let mut sim = Simulation::new(&single).unwrap();
-        let measures = run_and_measure(&single, path, &mut sim).unwrap();
+        let (_, measures) = run_and_measure(&Runner::new(&single), path, &mut sim).unwrap();
         assert_eq!(run.measures, measures);
         assert_eq!(measures[0].name, "front error max");
         // One point: the largest error is the mean's magnitude; the coarse front leads.
