@@ -7,6 +7,7 @@
 pub mod analytical;
 pub mod bench;
 pub mod checkpoint;
+pub mod commands;
 pub mod export;
 pub mod grid;
 pub mod interrupt;
