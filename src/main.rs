@@ -25,8 +25,8 @@ enum Command {
     /// Continues a run from the checkpoint in its output folder (written by
     /// `--checkpoint-every`, or by Ctrl-C), as if it had never stopped.
     Resume(ResumeArgs),
-    /// Parses and validates a scene; prints particle counts, n0, lambda, dt, the schedule and
-    /// an estimate of the run time.
+    /// Parses and validates a scene; prints particle counts, n0, lambda, dt, the schedule
+    /// with what each system reads and writes, and an estimate of the run time.
     Check {
         /// The scene file (RON).
         scene: PathBuf,

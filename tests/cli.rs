@@ -1,6 +1,6 @@
 //! The command line as a user meets it: `talus run` writes its folder and recording, refuses
 //! to overwrite without `--force`, leaves nothing behind for a bad scene; `talus inspect`
-//! reads the recording back.
+//! reads the recording back; `talus check` lists what each system reads and writes.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -141,6 +141,37 @@ fn check_warns_of_a_thin_layer_and_a_slow_speed_of_sound_but_accepts_them() {
         "{report}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `talus check` lists, under each scheduled system, the resources bevy's access metadata
+/// says it reads and writes: the corrector moves the particles, the neighbour grid bins them.
+#[test]
+fn check_lists_what_each_system_reads_and_writes() {
+    let check = talus(&["check", "scenes/column_collapse.ron"]);
+    assert!(check.status.success(), "{}", text(&check.stderr));
+    let report = text(&check.stdout);
+    // The `reads:` or `writes:` list under the system named `system`.
+    let listed = |system: &str, what: &str| -> Vec<String> {
+        let title = format!(": {system}");
+        let mut lines = report
+            .lines()
+            .skip_while(|line| !(line.starts_with("  ") && line.ends_with(&title)));
+        assert!(lines.next().is_some(), "{system} is not listed\n{report}");
+        let prefix = format!("    {what}: ");
+        let list = lines
+            .take(2)
+            .find_map(|line| line.strip_prefix(&prefix))
+            .unwrap_or_else(|| panic!("no {what} under {system}\n{report}"));
+        list.split(", ").map(String::from).collect()
+    };
+    let has = |list: &[String], name: &str| list.iter().any(|item| item == name);
+    assert!(has(&listed("corrector", "writes"), "Positions"), "{report}");
+    assert!(
+        !has(&listed("corrector", "reads"), "Positions"),
+        "writes are not listed as reads too"
+    );
+    assert!(has(&listed("neighbour grid", "reads"), "Positions"), "{report}");
+    assert_eq!(listed("neighbour grid", "writes"), ["NeighbourGrid"], "{report}");
 }
 
 #[test]

@@ -1,7 +1,8 @@
-//! `talus check` and `talus bench`: what a scene builds and schedules, and what its steps
-//! cost on this machine.
+//! `talus check` and `talus bench`: what a scene builds and schedules, what each system reads
+//! and writes, and what its steps cost on this machine.
 
 use super::{Failure, build, emit, read_overridden, use_threads};
+use crate::schedule::Resources;
 use std::path::Path;
 use std::time::Instant;
 
@@ -28,10 +29,6 @@ pub fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
         p.sound_speed, p.density
     ));
     out.extend(sim.take_warnings());
-    out.push("schedule:".to_string());
-    for line in sim.schedule() {
-        out.push(format!("  {line}"));
-    }
     // Time a few steps to estimate the run.
     let started = Instant::now();
     let probe_steps = 20;
@@ -39,6 +36,12 @@ pub fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
         sim.step().map_err(Failure::Other)?;
     }
     let per_step = started.elapsed().as_secs_f64() / probe_steps as f64;
+    out.push("schedule:".to_string());
+    for access in sim.data_access() {
+        out.push(format!("  {:?}: {}", access.stage, access.system));
+        out.push(format!("    reads: {}", listed(&access.reads)));
+        out.push(format!("    writes: {}", listed(&access.writes)));
+    }
     let clock = sim.clock();
     out.push(format!("dt = {:.3e} s, limited by {}", clock.dt, clock.limit));
     let steps = scene.steps_at(clock.dt);
@@ -49,6 +52,15 @@ pub fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     ));
     emit(&(out.join("\n") + "\n"));
     Ok(())
+}
+
+/// Resources as `talus check` lists them.
+fn listed(resources: &Resources) -> String {
+    match resources {
+        Resources::All => "everything (the whole world, exclusively)".to_string(),
+        Resources::Named(names) if names.is_empty() => "nothing".to_string(),
+        Resources::Named(names) => names.join(", "),
+    }
 }
 
 pub fn bench(particles: usize, threads: Option<usize>, steps: usize) -> Result<(), Failure> {
