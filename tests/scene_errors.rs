@@ -54,7 +54,7 @@ const CASES: &[Case] = &[
         field: None,
         fragments: &[
             "Unexpected variant named `Newtonan` in enum `Rheology`",
-            "expected one of `Inviscid`, `Newtonian`, `MuI`, `Bingham`, or `HerschelBulkley`",
+            "expected one of `Inviscid`, `Newtonian`, `MuI`, `Bingham`, `HerschelBulkley`, or `PowerLaw`",
         ],
     },
     Case {
