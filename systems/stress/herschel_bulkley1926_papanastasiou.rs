@@ -11,7 +11,7 @@
 
 use crate::systems::motion::ViscosityMean;
 use crate::systems::stress::papanastasiou1987_bingham::{check_yield_stress, yield_viscosity};
-use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot};
+use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot, check_positive};
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -34,15 +34,11 @@ pub struct HerschelBulkley {
 
 impl RheologyModel for HerschelBulkley {
     fn check(&self) -> Result<(), (String, String)> {
-        for (name, value, unit) in [
+        check_positive(&[
             ("consistency", self.consistency, " Pa s^n"),
             ("flow_index", self.flow_index, ""),
             ("viscosity_cap", self.viscosity_cap, " Pa s"),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err((name.into(), format!("must be > 0{unit}, got {value}")));
-            }
-        }
+        ])?;
         check_yield_stress(self.yield_stress, self.regularisation)
     }
 

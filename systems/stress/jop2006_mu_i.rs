@@ -27,7 +27,7 @@ use crate::schedule::Stage;
 use crate::systems::CHUNK;
 use crate::systems::stress::barker_gray2017_mu_i::{BarkerGrayMuIRheology, well_posed_threshold};
 use crate::systems::stress::chambon2011_mu_i::ChambonMuIRheology;
-use crate::systems::stress::{Rheology, RheologyModel, StressSlot, strain_rate};
+use crate::systems::stress::{Rheology, RheologyModel, StressSlot, check_positive, strain_rate};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -140,16 +140,11 @@ impl RheologyModel for MuI {
         if !(mu_2.is_finite() && mu_2 > mu_s) {
             return fail("mu_2", format!("must exceed mu_s = {mu_s}, got {mu_2}"));
         }
-        let positive = [
+        check_positive(&[
             ("i0", i0, ""),
             ("grain_diameter", self.grain_diameter, " m"),
             ("viscosity_cap", self.viscosity_cap, " Pa s"),
-        ];
-        for (name, value, unit) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return fail(name, format!("must be > 0{unit}, got {value}"));
-            }
-        }
+        ])?;
         let phi = self.solid_fraction;
         if !(phi > 0.0 && phi <= 1.0) {
             return fail("solid_fraction", format!("must lie in (0, 1], got {phi}"));

@@ -49,6 +49,16 @@ pub trait RheologyModel {
     }
 }
 
+/// The range check that each `(field, value, unit)` is finite and > 0.
+pub fn check_positive(fields: &[(&str, f64, &str)]) -> Result<(), (String, String)> {
+    for &(name, value, unit) in fields {
+        if !(value.is_finite() && value > 0.0) {
+            return Err((name.into(), format!("must be > 0{unit}, got {value}")));
+        }
+    }
+    Ok(())
+}
+
 /// Where a rheology installs itself.
 pub struct StressSlot<'a> {
     pub world: &'a mut World,

@@ -8,7 +8,7 @@
 //!
 //! The slot's system is `stress::shear_rate_stress::<PowerLaw>`.
 
-use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot};
+use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot, check_positive};
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -26,16 +26,11 @@ pub struct PowerLaw {
 
 impl RheologyModel for PowerLaw {
     fn check(&self) -> Result<(), (String, String)> {
-        for (name, value, unit) in [
+        check_positive(&[
             ("consistency", self.consistency, " Pa s^n"),
             ("flow_index", self.flow_index, ""),
             ("viscosity_cap", self.viscosity_cap, " Pa s"),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err((name.into(), format!("must be > 0{unit}, got {value}")));
-            }
-        }
-        Ok(())
+        ])
     }
 
     fn install(&self, slot: &mut StressSlot) {
