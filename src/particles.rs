@@ -321,3 +321,20 @@ impl<T: Send + Sync + 'static> Default for GatherScratch<T> {
         Self(Vec::new())
     }
 }
+
+/// The initial particles of a scene, in a deterministic order.
+#[derive(Debug, Default)]
+pub struct InitialParticles {
+    pub positions: Vec<DVec2>,
+    pub kinds: Vec<Kind>,
+    /// For ghosts, the index of the wall particle whose pressure they copy; else their own.
+    pub wall_parents: Vec<u32>,
+    /// Gate index of boundary particles that belong to a gate, else `NO_GATE`.
+    pub gate_members: Vec<u16>,
+    /// For boundary particles, the vector to the nearest point of their wall line; zero for
+    /// material.
+    pub wall_offsets: Vec<DVec2>,
+    /// The friction coefficient mu_w of each particle's wall (`Slip::friction`: infinite for
+    /// a no-slip wall, 0 for a free-slip one); infinite for material.
+    pub wall_frictions: Vec<f64>,
+}

@@ -30,7 +30,8 @@ use bevy_ecs::system::{ScheduleSystem, SystemAccess};
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
-use crate::particles::Kinds;
+use crate::parameters::SolverParameters;
+use crate::particles::{InitialParticles, Kinds};
 
 /// The stages of a step, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -181,17 +182,19 @@ impl StepSchedule {
         set
     }
 
+    /// The indices into `systems` in the order the systems run: by stage, and within a stage
+    /// as they were added.
+    pub fn run_order(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.systems.len()).collect();
+        order.sort_by_key(|&k| ORDER.iter().position(|&stage| stage == self.systems[k].0));
+        order
+    }
+
     /// The schedule as lines "stage: system", in order.
     pub fn describe(&self) -> Vec<String> {
-        let mut lines = Vec::new();
-        for stage in ORDER {
-            for (s, name) in &self.systems {
-                if *s == stage {
-                    lines.push(format!("{stage:?}: {name}"));
-                }
-            }
-        }
-        lines
+        (self.run_order().into_iter())
+            .map(|k| format!("{:?}: {}", self.systems[k].0, self.systems[k].1))
+            .collect()
     }
 
     /// What each system reads and writes, in the order of [`StepSchedule::describe`], as
@@ -209,38 +212,46 @@ impl StepSchedule {
         let graph = self.schedule.graph();
         let components = world.components();
         let mut data = Vec::new();
-        for stage in ORDER {
-            for (&(s, system), &set) in self.systems.iter().zip(&self.system_sets) {
-                if s != stage {
-                    continue;
+        for k in self.run_order() {
+            let ((stage, system), set) = (self.systems[k], self.system_sets[k]);
+            let key = graph
+                .systems_in_set(set.intern())
+                .ok()
+                .and_then(|keys| keys.first())
+                .expect("every system is in its own set");
+            let (reads, writes) = match access[key] {
+                SystemAccess::None => (Resources::Named(Vec::new()), Resources::Named(Vec::new())),
+                SystemAccess::Exclusive => (Resources::All, Resources::All),
+                SystemAccess::Shared(set) => {
+                    let access = set.combined_access();
+                    let nothing = InvertibleComponentIdSet::default();
+                    (
+                        short_names(components, access.reads(), access.writes()),
+                        short_names(components, access.writes(), &nothing),
+                    )
                 }
-                let key = graph
-                    .systems_in_set(set.intern())
-                    .ok()
-                    .and_then(|keys| keys.first())
-                    .expect("every system is in its own set");
-                let (reads, writes) = match access[key] {
-                    SystemAccess::None => (Resources::Named(Vec::new()), Resources::Named(Vec::new())),
-                    SystemAccess::Exclusive => (Resources::All, Resources::All),
-                    SystemAccess::Shared(set) => {
-                        let access = set.combined_access();
-                        let nothing = InvertibleComponentIdSet::default();
-                        (
-                            short_names(components, access.reads(), access.writes()),
-                            short_names(components, access.writes(), &nothing),
-                        )
-                    }
-                };
-                data.push(DataAccess {
-                    stage,
-                    system,
-                    reads,
-                    writes,
-                });
-            }
+            };
+            data.push(DataAccess {
+                stage,
+                system,
+                reads,
+                writes,
+            });
         }
         data
     }
+}
+
+/// What a stage's `install` builds on: the world it fills with columns and resources, the
+/// step it adds systems to, the resolved constants, and the initial particles, whose
+/// columns a stage takes (`std::mem::take`) when it is the one that uses them.
+pub struct Assembly<'a> {
+    pub world: &'a mut World,
+    pub schedule: &'a mut StepSchedule,
+    pub params: &'a SolverParameters,
+    /// Particles of every kind: the length of each column.
+    pub particles: usize,
+    pub initial: InitialParticles,
 }
 
 /// The short type names of the resources `ids` holds and `leaving_out` does not.

@@ -7,28 +7,11 @@
 //! is decided by the vertex's pseudo-normal, so corners fill correctly. Earlier walls win a
 //! lattice point over later ones, fixed walls over gates.
 
-use crate::particles::{Kind, NO_GATE};
+use crate::particles::{InitialParticles, Kind, NO_GATE};
 use crate::scene::{Point, Scene};
 use crate::systems::boundaries::solid_nearest_point;
 use glam::DVec2;
 use std::collections::BTreeMap;
-
-/// The initial particles of a scene, in a deterministic order.
-#[derive(Debug, Default)]
-pub struct InitialParticles {
-    pub positions: Vec<DVec2>,
-    pub kinds: Vec<Kind>,
-    /// For ghosts, the index of the wall particle whose pressure they copy; else their own.
-    pub wall_parents: Vec<u32>,
-    /// Gate index of boundary particles that belong to a gate, else `NO_GATE`.
-    pub gate_members: Vec<u16>,
-    /// For boundary particles, the vector to the nearest point of their wall line; zero for
-    /// material.
-    pub wall_offsets: Vec<DVec2>,
-    /// The friction coefficient mu_w of each particle's wall (`Slip::friction`: infinite for
-    /// a no-slip wall, 0 for a free-slip one); infinite for material.
-    pub wall_frictions: Vec<f64>,
-}
 
 /// A scene that cannot be built: which field and why.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,37 +1,25 @@
 //! A simulation: the ECS world holding the particle columns and resources, and the step
 //! schedule built from the scene (see `schedule.rs` for the stage list).
 
-use crate::grid::{NeighbourGrid, PairSumBuffer};
 use crate::interrupt::Interrupt;
 use crate::parameters::{Halt, SimClock, SolverParameters, Warnings};
-use crate::particles::{
-    Accelerations, Column, ColumnRegistry, ContinuityDensities, ContinuityPositions, FreeSurface,
-    FrictionFactors, GateMembers, Kind, Kinds, NumberDensities, Positions, PressureAccelerations, Pressures,
-    Velocities, Viscosities, WallFrictions, WallGrips, WallOffsets, WallParents,
-};
+use crate::particles::{Column, ColumnRegistry, FrictionFactors, Kind, Kinds, Positions};
 use crate::recording::{PointFields, Recorder};
-use crate::scene::{
-    DepthProfileSpec, Leave, NumberDensity, PressureSplitting, Probe, Scene, TimeStep, ViscousTerm,
-};
-use crate::schedule::{Stage, StageTimings, StepSchedule};
+use crate::scene::{DepthProfileSpec, Leave, Probe, Scene, TimeStep};
+use crate::schedule::{Assembly, Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
 use crate::state::StateRegistry;
+use crate::systems::boundaries::BoundarySettings;
 use crate::systems::output::bottom_pressure::{self, BottomPressure, BottomPressures};
 use crate::systems::output::depth_profile::{DepthProfileSamples, DepthProfiles};
 use crate::systems::output::pressure_sensor::{self, PressureSensor, PressureSensors};
 use crate::systems::output::runout::{self, Runout, Runouts};
 use crate::systems::output::surface_profile::{self, SurfaceProfile, SurfaceProfiles};
 use crate::systems::output::vertical_section::{self, VerticalSection, VerticalSections};
-use crate::systems::{
-    boundaries, boundaries::gates, motion, neighbours, output, output::record, pressure, time,
-};
+use crate::systems::{boundaries, motion, neighbours, output, output::record, pressure, time};
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::RunSystemOnce;
 use glam::DVec2;
-
-/// Grid skin in units of DL, for the collision guard's query after the corrector: a step may
-/// move a particle by at most C DL <= DL / 4 (the advection limit).
-const GRID_SKIN: f64 = 0.5;
 
 /// One system's share of a run's time.
 #[derive(Clone, Debug)]
@@ -60,57 +48,17 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Builds the particles, columns and schedule of `scene`, without recording.
+    /// Builds the particles, columns and schedule of `scene`, without recording: each stage
+    /// installs what the scene's settings call for, in the step's order.
     pub fn new(scene: &Scene) -> Result<Self, SetupError> {
         let params = SolverParameters::from_scene(scene);
-        if let TimeStep::Fixed(dt) = scene.solver.time_step {
-            let eta = scene.material.rheology.initial_viscosity();
-            let (stable, limit) = time::time_step::stable_time_step(&params, 0.0, eta);
-            if dt > stable {
-                return Err(SetupError {
-                    field: "solver.time_step".into(),
-                    message: format!(
-                        "the fixed time step {dt:.3e} s breaks the {limit} limit of {stable:.3e} s: use a smaller step or `Adaptive`"
-                    ),
-                });
-            }
-        }
-        let particles = generate(scene)?;
-        let n = particles.positions.len();
+        check_fixed_time_step(scene, &params)?;
+        let mut initial = generate(scene)?;
         let mut world = World::new();
         let mut step = StepSchedule::default();
-
-        ColumnRegistry::insert(&mut world, Positions(particles.positions));
-        ColumnRegistry::insert(&mut world, Velocities(vec![DVec2::ZERO; n]));
-        ColumnRegistry::insert(&mut world, Accelerations(vec![DVec2::ZERO; n]));
-        if scene.solver.pressure_splitting == PressureSplitting::Incremental {
-            ColumnRegistry::insert(&mut world, PressureAccelerations(vec![DVec2::ZERO; n]));
-        }
-        let has_ghosts = particles.kinds.contains(&Kind::Ghost);
-        ColumnRegistry::insert(&mut world, Kinds(particles.kinds));
-        ColumnRegistry::insert(&mut world, NumberDensities(vec![params.lattice.n0; n]));
-        ColumnRegistry::insert(&mut world, FreeSurface(vec![0; n]));
-        ColumnRegistry::insert(&mut world, Pressures(vec![0.0; n]));
-        if params.ghosts_copy_walls() && has_ghosts {
-            ColumnRegistry::insert(&mut world, WallParents(particles.wall_parents));
-        }
-
-        let layers = scene.ghost_layers() as f64 + 2.0;
-        let margin = DVec2::splat(layers * scene.particle_spacing);
-        let (mut lo, mut hi) = (params.domain_min - margin, params.domain_max + margin);
-        if scene.periodic_x {
-            (lo.x, hi.x) = (params.domain_min.x, params.domain_max.x);
-        }
-        world.insert_resource(NeighbourGrid::new(
-            lo,
-            hi,
-            params.lattice.re,
-            GRID_SKIN * params.lattice.dl,
-            scene.periodic_x,
-        ));
-        world.insert_resource(PairSumBuffer::default());
-        world.insert_resource(neighbours::reorder::ReorderInterval(scene.solver.reorder_every));
-        world.insert_resource(neighbours::reorder::ReorderScratch::default());
+        let n = initial.positions.len();
+        ColumnRegistry::insert(&mut world, Positions(std::mem::take(&mut initial.positions)));
+        ColumnRegistry::insert(&mut world, Kinds(std::mem::take(&mut initial.kinds)));
         world.insert_resource(SimClock {
             stop_at: scene.end_time,
             ..Default::default()
@@ -120,177 +68,32 @@ impl Simulation {
         world.insert_resource(Halt::default());
         world.insert_resource(Interrupt::new());
 
-        step.add(
-            Stage::Neighbours,
-            "reorder particles by cell",
-            neighbours::reorder::reorder_particles.run_if(neighbours::reorder::reorder_due),
+        let solver = &scene.solver;
+        let a = &mut Assembly {
+            world: &mut world,
+            schedule: &mut step,
+            params: &params,
+            particles: n,
+            initial,
+        };
+        neighbours::install(a, solver.reorder_every, scene.ghost_layers());
+        scene.material.rheology.install(a);
+        boundaries::wall_friction::install(a);
+        time::install(a);
+        motion::install_predictor(a, &solver.viscous_term, solver.pressure_splitting);
+        pressure::install(a, &solver.density, solver.walls);
+        motion::install_corrector(a, solver.collision.as_ref(), solver.settling.as_ref());
+        boundaries::install(
+            a,
+            BoundarySettings {
+                gates: scene.gates.iter().map(|gate| gate.release.clone()).collect(),
+                outlet: scene.outlet,
+                walls: (!scene.walls.is_empty()).then(|| scene.wall_lines()),
+                remove_departed: scene.domain.leave == Leave::Remove,
+            },
         );
-        step.add(
-            Stage::Neighbours,
-            "neighbour grid",
-            neighbours::grid::build_neighbour_grid,
-        );
-        scene
-            .material
-            .rheology
-            .install(scene.material.density, n, &mut world, &mut step);
-        if world.contains_resource::<Viscosities>() {
-            ColumnRegistry::insert(&mut world, WallOffsets(particles.wall_offsets));
-            let frictions = &particles.wall_frictions;
-            if frictions.iter().any(|&mu| mu > 0.0 && mu.is_finite()) {
-                ColumnRegistry::insert(&mut world, WallGrips(vec![1.0; n]));
-                step.add(
-                    Stage::Stress,
-                    "Coulomb wall friction",
-                    boundaries::wall_friction::grip_walls,
-                );
-            }
-            if frictions.iter().any(|mu| mu.is_finite()) {
-                ColumnRegistry::insert(&mut world, WallFrictions(particles.wall_frictions));
-            }
-        }
-        step.add(Stage::TimeStep, "time step", time::time_step::choose_time_step);
-        match scene.solver.viscous_term {
-            // Without a rheology there is no stress term to solve for.
-            ViscousTerm::Implicit {
-                tolerance,
-                max_iterations,
-            } if world.contains_resource::<Viscosities>() => {
-                use motion::viscous_solve::{ViscousScratch, ViscousSolveStats, ViscousSolver};
-                world.insert_resource(ViscousSolver {
-                    tolerance,
-                    max_iterations,
-                });
-                world.insert_resource(ViscousScratch::new(n, params.lattice.neighbours));
-                StateRegistry::insert(&mut world, ViscousSolveStats::default());
-                step.add(
-                    Stage::Predictor,
-                    "implicit viscous predictor",
-                    motion::predictor::predict_implicit,
-                );
-            }
-            _ => step.add(Stage::Predictor, "predictor", motion::predictor::predict),
-        }
-        // The density, pressure and corrector passes query at r*: the grid is rebuilt there
-        // (within the period first), so that their queries need no skin.
-        if scene.periodic_x {
-            step.add(
-                Stage::Density,
-                "periodic wrap of r*",
-                boundaries::periodic::wrap_periodic,
-            );
-        }
-        step.add(
-            Stage::Density,
-            "neighbour grid at r*",
-            neighbours::grid::build_neighbour_grid,
-        );
-        if let NumberDensity::Continuity { .. } = scene.solver.density {
-            // Its pass also sums n* of the material particles, which tags the free surface;
-            // n0 on the lattice.
-            ColumnRegistry::insert(&mut world, ContinuityDensities(vec![params.lattice.n0; n]));
-            let initial = world.resource::<Positions>().0.clone();
-            ColumnRegistry::insert(&mut world, ContinuityPositions(initial));
-            world.insert_resource(pressure::continuity::ContinuityScratch::default());
-            step.add(
-                Stage::Density,
-                "continuity density",
-                pressure::continuity::integrate_continuity,
-            );
-        } else {
-            step.add(
-                Stage::Density,
-                "number density",
-                pressure::density::number_density,
-            );
-        }
-        step.add(
-            Stage::FreeSurface,
-            "free surface",
-            pressure::free_surface::tag_free_surface,
-        );
-        step.add(Stage::Pressure, "pressure", pressure::equation_of_state::pressure);
-        let has_boundaries = !scene.walls.is_empty() || !scene.gates.is_empty();
-        if scene.solver.walls.extrapolates() && has_boundaries {
-            world.insert_resource(pressure::wall_pressure::WallPressureScratch::default());
-            step.add(
-                Stage::Pressure,
-                "wall pressure",
-                pressure::wall_pressure::extrapolate_wall_pressure,
-            );
-        }
-        world.insert_resource(motion::corrector::CorrectorScratch::default());
-        step.add(Stage::Corrector, "corrector", motion::corrector::correct);
-        if let Some(collision) = &scene.solver.collision {
-            world.insert_resource(motion::collision::CollisionModel(collision.clone()));
-            step.add(Stage::Corrector, "collision", motion::collision::collide);
-        }
-        if let Some(settling) = &scene.solver.settling {
-            world.insert_resource(motion::settling::SettlingPhase(settling.clone()));
-            step.add(
-                Stage::Corrector,
-                "settling damping",
-                motion::settling::damp_velocities.run_if(motion::settling::settling_active),
-            );
-        }
-        if !scene.gates.is_empty() {
-            let positions = &world.resource::<Positions>().0;
-            let gate_states = (0..scene.gates.len())
-                .map(|g| gates::GateState {
-                    release: scene.gates[g].release.clone(),
-                    initial_bottom: (0..n)
-                        .filter(|&i| particles.gate_members[i] == g as u16)
-                        .map(|i| positions[i].y)
-                        .fold(f64::INFINITY, f64::min),
-                    removed: false,
-                })
-                .collect();
-            StateRegistry::insert(
-                &mut world,
-                gates::Gates {
-                    gates: gate_states,
-                    domain_top: params.domain_max.y,
-                },
-            );
-            ColumnRegistry::insert(&mut world, GateMembers(particles.gate_members));
-            step.add(Stage::Boundaries, "move gates", gates::move_gates);
-            step.add(Stage::Boundaries, "remove open gates", gates::remove_open_gates);
-        }
-        let remove_departed = scene.domain.leave == Leave::Remove;
-        if !scene.gates.is_empty() || scene.outlet.is_some() || remove_departed {
-            world.insert_resource(boundaries::RemovalScratch::new(n));
-        }
-        if let Some(x) = scene.outlet {
-            world.insert_resource(boundaries::outlet::Outlet(x));
-            step.add(Stage::Boundaries, "outlet", boundaries::outlet::remove_outflow);
-        }
-        if scene.periodic_x {
-            step.add(
-                Stage::Boundaries,
-                "periodic wrap",
-                boundaries::periodic::wrap_periodic,
-            );
-        }
-        if !scene.walls.is_empty() {
-            world.insert_resource(scene.wall_lines());
-            step.add(
-                Stage::Boundaries,
-                "wall guard",
-                boundaries::wall_guard::guard_walls,
-            );
-        }
-        // Last: after the wrap and the wall guard have put back what they put back.
-        if remove_departed {
-            StateRegistry::insert(&mut world, boundaries::departures::Departures::default());
-            step.add(
-                Stage::Boundaries,
-                "remove departed particles",
-                boundaries::departures::remove_departed,
-            );
-        }
-        step.add(Stage::Clock, "advance clock", time::clock::advance_clock);
-        step.add(Stage::Output, "blow-up guard", output::guard::guard_blow_up);
-        install_probes(scene, &params, &mut world, &mut step);
+        output::install(a);
+        install_probes(scene, a);
         world.insert_resource(params);
 
         let mut probe_frame_times: Vec<f64> = scene
@@ -493,15 +296,14 @@ impl Simulation {
         self.step.data_access(&mut self.world)
     }
 
-    /// Where the time of the steps so far went: one row per scheduled system, in order.
+    /// Where the time of the steps so far went: one row per scheduled system, in the order
+    /// they run.
     pub fn profile(&self) -> Vec<ProfileRow> {
         let timings = self.world.resource::<StageTimings>();
         let total: f64 = timings.totals.iter().map(|d| d.as_secs_f64()).sum();
-        self.step
-            .systems
-            .iter()
-            .enumerate()
-            .map(|(k, &(stage, system))| {
+        (self.step.run_order().into_iter())
+            .map(|k| {
+                let (stage, system) = self.step.systems[k];
                 let seconds = timings.totals.get(k).map_or(0.0, |d| d.as_secs_f64());
                 ProfileRow {
                     stage,
@@ -585,9 +387,27 @@ impl Simulation {
     }
 }
 
+/// Refuses a fixed time step above the stability limit of the scene's start.
+fn check_fixed_time_step(scene: &Scene, params: &SolverParameters) -> Result<(), SetupError> {
+    if let TimeStep::Fixed(dt) = scene.solver.time_step {
+        let eta = scene.material.rheology.initial_viscosity();
+        let (stable, limit) = time::time_step::stable_time_step(params, 0.0, eta);
+        if dt > stable {
+            return Err(SetupError {
+                field: "solver.time_step".into(),
+                message: format!(
+                    "the fixed time step {dt:.3e} s breaks the {limit} limit of {stable:.3e} s: use a smaller step or `Adaptive`"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Inserts the resources of the scene's probes, each kind only if the scene declares one,
 /// and schedules their systems in the output stage.
-fn install_probes(scene: &Scene, params: &SolverParameters, world: &mut World, step: &mut StepSchedule) {
+fn install_probes(scene: &Scene, a: &mut Assembly) {
+    let (params, world, step) = (a.params, &mut *a.world, &mut *a.schedule);
     let (mut depth, mut sections, mut surfaces, mut bottoms, mut runouts, mut sensors) = (
         Vec::new(),
         Vec::new(),

@@ -4,7 +4,7 @@ use super::defaults;
 pub use crate::systems::motion::collision::Collision;
 pub use crate::systems::motion::corrector::PressureGradient;
 pub use crate::systems::motion::settling::Settling;
-pub use crate::systems::motion::{StressDivergence, ViscosityMean, ViscousTerm};
+pub use crate::systems::motion::{PressureSplitting, StressDivergence, ViscosityMean, ViscousTerm};
 pub use crate::systems::pressure::{NumberDensity, WallModel};
 pub use crate::systems::time::time_step::TimeStep;
 use serde::{Deserialize, Serialize};
@@ -89,22 +89,4 @@ pub enum SoundSpeed {
     FromMaxSpeed(f64),
     /// c0 given directly (m/s).
     Fixed(f64),
-}
-
-/// How the time splitting shares the pressure term between predictor and corrector
-/// (`systems/motion/corrector.rs`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum PressureSplitting {
-    /// The predictor applies the previous step's pressure acceleration with gravity and the
-    /// stress term, the corrector only its change (incremental pressure correction: Goda
-    /// 1979; van Kan 1986). The stress term then sees a u* that the pressure already holds
-    /// up, so it carries no weight.
-    #[default]
-    Incremental,
-    /// The thesis's eq. 3-6: the predictor without pressure, the corrector with all of it.
-    /// An implicit stress term then resists gravity's increment g dt against the walls and
-    /// carries part of the weight: a layer at 19 deg had 6-8 % less pressure than its weight
-    /// and crept at 100 times its viscosity cap's rate (docs/physics.md, "Continuum and time
-    /// splitting").
-    NonIncremental,
 }

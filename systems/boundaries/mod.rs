@@ -6,10 +6,76 @@ pub mod periodic;
 pub mod wall_friction;
 pub mod wall_guard;
 
-use crate::particles::{ColumnRegistry, Kinds, WallParents};
+use crate::particles::{ColumnRegistry, GateMembers, Kinds, Positions, WallParents};
+use crate::schedule::{Assembly, Stage};
+use crate::state::StateRegistry;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
+
+/// What happens at the boundaries after the corrector: the gates and how each is released,
+/// the outlet's x, the walls' lines that the guard keeps the material behind, and whether
+/// material that leaves the domain through an open side is removed.
+pub struct BoundarySettings {
+    pub gates: Vec<gates::Release>,
+    pub outlet: Option<f64>,
+    pub walls: Option<wall_guard::WallLines>,
+    pub remove_departed: bool,
+}
+
+/// Installs the `Boundaries` stage, in its order: the gates move and are removed once open,
+/// the outlet, the periodic wrap, the wall guard, and last (after the wrap and the guard have
+/// put back what they put back) the removal of departed material.
+pub fn install(a: &mut Assembly, settings: BoundarySettings) {
+    let (world, step, n) = (&mut *a.world, &mut *a.schedule, a.particles);
+    if !settings.gates.is_empty() {
+        let members = std::mem::take(&mut a.initial.gate_members);
+        let positions = &world.resource::<Positions>().0;
+        let gate_states = (settings.gates.into_iter().enumerate())
+            .map(|(g, release)| gates::GateState {
+                release,
+                initial_bottom: (0..n)
+                    .filter(|&i| members[i] == g as u16)
+                    .map(|i| positions[i].y)
+                    .fold(f64::INFINITY, f64::min),
+                removed: false,
+            })
+            .collect();
+        let domain_top = a.params.domain_max.y;
+        StateRegistry::insert(
+            world,
+            gates::Gates {
+                gates: gate_states,
+                domain_top,
+            },
+        );
+        ColumnRegistry::insert(world, GateMembers(members));
+        step.add(Stage::Boundaries, "move gates", gates::move_gates);
+        step.add(Stage::Boundaries, "remove open gates", gates::remove_open_gates);
+        world.insert_resource(RemovalScratch::new(n));
+    }
+    if let Some(x) = settings.outlet {
+        world.insert_resource(outlet::Outlet(x));
+        world.insert_resource(RemovalScratch::new(n));
+        step.add(Stage::Boundaries, "outlet", outlet::remove_outflow);
+    }
+    if a.params.period_x.is_some() {
+        step.add(Stage::Boundaries, "periodic wrap", periodic::wrap_periodic);
+    }
+    if let Some(lines) = settings.walls {
+        world.insert_resource(lines);
+        step.add(Stage::Boundaries, "wall guard", wall_guard::guard_walls);
+    }
+    if settings.remove_departed {
+        world.insert_resource(RemovalScratch::new(n));
+        StateRegistry::insert(world, departures::Departures::default());
+        step.add(
+            Stage::Boundaries,
+            "remove departed particles",
+            departures::remove_departed,
+        );
+    }
+}
 
 /// Buffers for removing particles, sized for the particle count when the scene has gates, an
 /// outlet or `domain.leave: Remove` (removals only shrink it), so that a removal does not

@@ -22,13 +22,35 @@ use crate::grid::NeighbourGrid;
 use crate::kernel::Kernel;
 use crate::parameters::SolverParameters;
 use crate::particles::{
-    Kind, Kinds, Positions, Pressures, Velocities, Viscosities, WallFrictions, WallGrips, WallOffsets,
+    ColumnRegistry, Kind, Kinds, Positions, Pressures, Velocities, Viscosities, WallFrictions, WallGrips,
+    WallOffsets,
 };
+use crate::schedule::{Assembly, Stage};
 use crate::systems::CHUNK;
 use crate::systems::motion::viscous_solve::ViscousOperator;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
+
+/// Installs, where the material holds a stress, the walls' columns the stress terms read:
+/// each boundary particle's offset to its wall line, its wall's friction where some wall is
+/// not no-slip, and, where some wall has a finite positive friction, the grip, whose system
+/// runs in `Stage::Stress` after the rheology's.
+pub fn install(a: &mut Assembly) {
+    if !a.world.contains_resource::<Viscosities>() {
+        return;
+    }
+    let offsets = std::mem::take(&mut a.initial.wall_offsets);
+    ColumnRegistry::insert(a.world, WallOffsets(offsets));
+    let frictions = std::mem::take(&mut a.initial.wall_frictions);
+    if frictions.iter().any(|&mu| mu > 0.0 && mu.is_finite()) {
+        ColumnRegistry::insert(a.world, WallGrips(vec![1.0; a.particles]));
+        a.schedule.add(Stage::Stress, "Coulomb wall friction", grip_walls);
+    }
+    if frictions.iter().any(|mu| mu.is_finite()) {
+        ColumnRegistry::insert(a.world, WallFrictions(frictions));
+    }
+}
 
 /// The pressure term (p_i + p_j) w'(r_ij) r_ij / |r_ij| of boundary particle j on material
 /// particle i in the Hamiltonian form at n = n0: times 1 / (M rho), the walls' pressure

@@ -8,11 +8,71 @@ pub mod predictor;
 pub mod settling;
 pub mod viscous_solve;
 
-use crate::particles::Kind;
+use crate::particles::{Accelerations, ColumnRegistry, Kind, PressureAccelerations, Velocities, Viscosities};
+use crate::schedule::{Assembly, Stage};
+use crate::state::StateRegistry;
 use crate::systems::CHUNK;
+use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// Installs the `Predictor` stage: the velocity and acceleration columns (and the pressure
+/// acceleration that an incremental `splitting` carries between steps), and the explicit
+/// predictor, or the implicit one where `viscous_term` says so and the material has a stress
+/// to solve for.
+pub fn install_predictor(a: &mut Assembly, viscous_term: &ViscousTerm, splitting: PressureSplitting) {
+    let (world, n) = (&mut *a.world, a.particles);
+    ColumnRegistry::insert(world, Velocities(vec![DVec2::ZERO; n]));
+    ColumnRegistry::insert(world, Accelerations(vec![DVec2::ZERO; n]));
+    if splitting == PressureSplitting::Incremental {
+        ColumnRegistry::insert(world, PressureAccelerations(vec![DVec2::ZERO; n]));
+    }
+    match *viscous_term {
+        ViscousTerm::Implicit {
+            tolerance,
+            max_iterations,
+        } if world.contains_resource::<Viscosities>() => {
+            use viscous_solve::{ViscousScratch, ViscousSolveStats, ViscousSolver};
+            world.insert_resource(ViscousSolver {
+                tolerance,
+                max_iterations,
+            });
+            world.insert_resource(ViscousScratch::new(n, a.params.lattice.neighbours));
+            StateRegistry::insert(world, ViscousSolveStats::default());
+            a.schedule.add(
+                Stage::Predictor,
+                "implicit viscous predictor",
+                predictor::predict_implicit,
+            );
+        }
+        _ => a.schedule.add(Stage::Predictor, "predictor", predictor::predict),
+    }
+}
+
+/// Installs the `Corrector` stage: the corrector, the collision guard where `collision` is
+/// given, and the settling damping while `settling` lasts.
+pub fn install_corrector(
+    a: &mut Assembly,
+    collision: Option<&collision::Collision>,
+    settling: Option<&settling::Settling>,
+) {
+    a.world.insert_resource(corrector::CorrectorScratch::default());
+    a.schedule.add(Stage::Corrector, "corrector", corrector::correct);
+    if let Some(collision) = collision {
+        a.world
+            .insert_resource(collision::CollisionModel(collision.clone()));
+        a.schedule.add(Stage::Corrector, "collision", collision::collide);
+    }
+    if let Some(settling) = settling {
+        a.world.insert_resource(settling::SettlingPhase(settling.clone()));
+        a.schedule.add(
+            Stage::Corrector,
+            "settling damping",
+            settling::damp_velocities.run_if(settling::settling_active),
+        );
+    }
+}
 
 /// Sets the acceleration of every material particle `i` to `gather(i)`, and zero elsewhere.
 fn gather_accelerations(accelerations: &mut [DVec2], kinds: &[Kind], gather: impl Fn(usize) -> DVec2 + Sync) {
@@ -133,4 +193,22 @@ fn default_tolerance() -> f64 {
 
 fn default_max_iterations() -> u32 {
     200
+}
+
+/// How the time splitting shares the pressure term between predictor and corrector
+/// (`systems/motion/corrector.rs`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PressureSplitting {
+    /// The predictor applies the previous step's pressure acceleration with gravity and the
+    /// stress term, the corrector only its change (incremental pressure correction: Goda
+    /// 1979; van Kan 1986). The stress term then sees a u* that the pressure already holds
+    /// up, so it carries no weight.
+    #[default]
+    Incremental,
+    /// The thesis's eq. 3-6: the predictor without pressure, the corrector with all of it.
+    /// An implicit stress term then resists gravity's increment g dt against the walls and
+    /// carries part of the weight: a layer at 19 deg had 6-8 % less pressure than its weight
+    /// and crept at 100 times its viscosity cap's rate (docs/physics.md, "Continuum and time
+    /// splitting").
+    NonIncremental,
 }

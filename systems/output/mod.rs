@@ -10,9 +10,16 @@ pub mod vertical_section;
 
 use crate::parameters::SimClock;
 use crate::particles::{FrictionFactors, InertialNumbers, Kind, Kinds, StrainRates, Viscosities};
+use crate::schedule::{Assembly, Stage};
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use serde::{Deserialize, Serialize};
+
+/// Installs the `Output` stage's checks: the blow-up guard.
+pub fn install(a: &mut Assembly) {
+    a.schedule
+        .add(Stage::Output, "blow-up guard", guard::guard_blow_up);
+}
 
 /// Indices of the material particles, in column order (a fixed order: sums over them do not
 /// depend on the thread count).

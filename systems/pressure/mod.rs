@@ -7,7 +7,61 @@ pub mod equation_of_state;
 pub mod free_surface;
 pub mod wall_pressure;
 
+use crate::particles::{
+    ColumnRegistry, ContinuityDensities, ContinuityPositions, FreeSurface, Kind, Kinds, NumberDensities,
+    Positions, Pressures, WallParents,
+};
+use crate::schedule::{Assembly, Stage};
+use crate::systems::{boundaries::periodic, neighbours::grid};
 use serde::{Deserialize, Serialize};
+
+/// Installs the `Density`, `FreeSurface` and `Pressure` stages. Their passes, and the
+/// corrector's, query at r*: the grid is rebuilt there (within the period first), so that
+/// their queries need no skin. The continuity density's pass also sums n* of the material
+/// particles, which tags the free surface. Ghosts copy their wall particle's pressure where
+/// the pressure gradient needs them to, and boundary particles take the material's
+/// extrapolated pressure where `walls` says so.
+pub fn install(a: &mut Assembly, number_density: &NumberDensity, walls: WallModel) {
+    let (n, n0) = (a.particles, a.params.lattice.n0);
+    let world = &mut *a.world;
+    ColumnRegistry::insert(world, NumberDensities(vec![n0; n]));
+    ColumnRegistry::insert(world, FreeSurface(vec![0; n]));
+    ColumnRegistry::insert(world, Pressures(vec![0.0; n]));
+    let kinds = &world.resource::<Kinds>().0;
+    let has_ghosts = kinds.contains(&Kind::Ghost);
+    let has_boundaries = kinds.iter().any(|&k| k != Kind::Material);
+    if a.params.ghosts_copy_walls() && has_ghosts {
+        ColumnRegistry::insert(world, WallParents(std::mem::take(&mut a.initial.wall_parents)));
+    }
+    let step = &mut *a.schedule;
+    if a.params.period_x.is_some() {
+        step.add(Stage::Density, "periodic wrap of r*", periodic::wrap_periodic);
+    }
+    step.add(Stage::Density, "neighbour grid at r*", grid::build_neighbour_grid);
+    if let NumberDensity::Continuity { .. } = number_density {
+        ColumnRegistry::insert(world, ContinuityDensities(vec![n0; n]));
+        let initial = world.resource::<Positions>().0.clone();
+        ColumnRegistry::insert(world, ContinuityPositions(initial));
+        world.insert_resource(continuity::ContinuityScratch::default());
+        step.add(
+            Stage::Density,
+            "continuity density",
+            continuity::integrate_continuity,
+        );
+    } else {
+        step.add(Stage::Density, "number density", density::number_density);
+    }
+    step.add(Stage::FreeSurface, "free surface", free_surface::tag_free_surface);
+    step.add(Stage::Pressure, "pressure", equation_of_state::pressure);
+    if walls.extrapolates() && has_boundaries {
+        world.insert_resource(wall_pressure::WallPressureScratch::default());
+        step.add(
+            Stage::Pressure,
+            "wall pressure",
+            wall_pressure::extrapolate_wall_pressure,
+        );
+    }
+}
 
 /// How wall and ghost particles take part in pressure and stress (physics.md, "Free surface
 /// and walls").

@@ -11,7 +11,8 @@
 
 use crate::systems::motion::ViscosityMean;
 use crate::systems::stress::papanastasiou1987_bingham::{check_yield_stress, yield_viscosity};
-use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot, check_positive};
+use crate::schedule::Assembly;
+use crate::systems::stress::{RheologyModel, ShearRateLaw, check_positive};
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -42,7 +43,7 @@ impl RheologyModel for HerschelBulkley {
         check_yield_stress(self.yield_stress, self.regularisation)
     }
 
-    fn install(&self, slot: &mut StressSlot) {
+    fn install(&self, slot: &mut Assembly) {
         slot.add_shear_rate_law(*self, "Herschel-Bulkley stress");
     }
 

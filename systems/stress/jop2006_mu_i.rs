@@ -23,11 +23,11 @@ use crate::particles::{
     SymmetricTensor, Viscosities,
 };
 use crate::particles::ColumnRegistry;
-use crate::schedule::Stage;
+use crate::schedule::{Assembly, Stage};
 use crate::systems::CHUNK;
 use crate::systems::stress::barker_gray2017_mu_i::{BarkerGrayMuIRheology, well_posed_threshold};
 use crate::systems::stress::chambon2011_mu_i::ChambonMuIRheology;
-use crate::systems::stress::{Rheology, RheologyModel, StressSlot, check_positive, strain_rate};
+use crate::systems::stress::{Rheology, RheologyModel, check_positive, strain_rate};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -165,8 +165,8 @@ impl RheologyModel for MuI {
         Ok(())
     }
 
-    fn install(&self, slot: &mut StressSlot) {
-        let constants = self.constants(slot.bulk_density);
+    fn install(&self, slot: &mut Assembly) {
+        let constants = self.constants(slot.params.density);
         let schedule = &mut *slot.schedule;
         match self.regularisation {
             MuIRegularisation::Reference => {

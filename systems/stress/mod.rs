@@ -26,7 +26,7 @@ pub mod strain_rate;
 
 use crate::parameters::SolverParameters;
 use crate::particles::{ColumnRegistry, Kind, Kinds, StrainRates, SymmetricTensor, Viscosities};
-use crate::schedule::{Stage, StepSchedule};
+use crate::schedule::{Assembly, Stage};
 use crate::systems::CHUNK;
 use crate::systems::motion::ViscosityMean;
 use bevy_ecs::prelude::*;
@@ -38,7 +38,7 @@ pub trait RheologyModel {
     fn check(&self) -> Result<(), (String, String)>;
     /// Inserts the law's resources and the columns it writes, and schedules its system in
     /// `Stage::Stress` (and the strain rate in `Stage::StrainRate` if it needs eps).
-    fn install(&self, slot: &mut StressSlot);
+    fn install(&self, slot: &mut Assembly);
     /// The largest viscosity the law gives at the start (Pa s), against which a fixed time
     /// step is checked before the run.
     fn initial_viscosity(&self) -> f64;
@@ -59,17 +59,7 @@ pub fn check_positive(fields: &[(&str, f64, &str)]) -> Result<(), (String, Strin
     Ok(())
 }
 
-/// Where a rheology installs itself.
-pub struct StressSlot<'a> {
-    pub world: &'a mut World,
-    pub schedule: &'a mut StepSchedule,
-    /// Particles of every kind: the length of each column.
-    pub particles: usize,
-    /// The material's bulk density rho (kg/m^3).
-    pub bulk_density: f64,
-}
-
-impl StressSlot<'_> {
+impl Assembly<'_> {
     /// The columns, the strain-rate system and the stress system `name` of a law eta(|eps|),
     /// every particle starting at its viscosity at rest.
     pub fn add_shear_rate_law<L: ShearRateLaw>(&mut self, law: L, name: &'static str) {
@@ -84,22 +74,11 @@ impl StressSlot<'_> {
 }
 
 impl Rheology {
-    /// Adds the rheology's columns to `world` and its systems to the stress slot of
-    /// `schedule`. `Inviscid` adds nothing.
-    pub fn install(
-        &self,
-        bulk_density: f64,
-        particles: usize,
-        world: &mut World,
-        schedule: &mut StepSchedule,
-    ) {
+    /// Installs the `StrainRate` and `Stress` stages: the rheology's columns and resources,
+    /// and its systems. `Inviscid` adds nothing.
+    pub fn install(&self, a: &mut Assembly) {
         if let Some(law) = self.params() {
-            law.install(&mut StressSlot {
-                world,
-                schedule,
-                particles,
-                bulk_density,
-            });
+            law.install(a);
         }
     }
 

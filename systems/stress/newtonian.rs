@@ -4,8 +4,8 @@
 //! Every particle, walls included, takes eta, so that the no-slip shear reaches the flow.
 
 use crate::particles::{ColumnRegistry, Viscosities};
-use crate::schedule::Stage;
-use crate::systems::stress::{RheologyModel, StressSlot};
+use crate::schedule::{Assembly, Stage};
+use crate::systems::stress::RheologyModel;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -27,7 +27,7 @@ impl RheologyModel for Newtonian {
         Ok(())
     }
 
-    fn install(&self, slot: &mut StressSlot) {
+    fn install(&self, slot: &mut Assembly) {
         slot.world.insert_resource(*self);
         ColumnRegistry::insert(slot.world, Viscosities(vec![self.viscosity; slot.particles]));
         slot.schedule.add(Stage::Stress, "newtonian stress", newtonian_stress);

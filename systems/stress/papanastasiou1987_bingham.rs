@@ -10,7 +10,8 @@
 //! The slot's system is `stress::shear_rate_stress::<Bingham>`.
 
 use crate::systems::motion::ViscosityMean;
-use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot};
+use crate::schedule::Assembly;
+use crate::systems::stress::{RheologyModel, ShearRateLaw};
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -37,7 +38,7 @@ impl RheologyModel for Bingham {
         check_yield_stress(self.yield_stress, self.regularisation)
     }
 
-    fn install(&self, slot: &mut StressSlot) {
+    fn install(&self, slot: &mut Assembly) {
         slot.add_shear_rate_law(*self, "Bingham stress");
     }
 

@@ -8,7 +8,8 @@
 //!
 //! The slot's system is `stress::shear_rate_stress::<PowerLaw>`.
 
-use crate::systems::stress::{RheologyModel, ShearRateLaw, StressSlot, check_positive};
+use crate::schedule::Assembly;
+use crate::systems::stress::{RheologyModel, ShearRateLaw, check_positive};
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -33,7 +34,7 @@ impl RheologyModel for PowerLaw {
         ])
     }
 
-    fn install(&self, slot: &mut StressSlot) {
+    fn install(&self, slot: &mut Assembly) {
         slot.add_shear_rate_law(*self, "power-law stress");
     }
 
