@@ -4,6 +4,7 @@
 use crate::analytical::UniformLayer;
 use crate::plot::{Panel, profile_panels};
 use crate::scene::Scene;
+use crate::systems::output::ProbeOutput;
 use crate::systems::output::depth_profile::{DepthProfileSamples, QUANTITIES};
 use crate::systems::stress::jop2006_mu_i::MuIRheology;
 use std::fmt::Write as _;
@@ -47,8 +48,14 @@ pub fn rows(samples: &DepthProfileSamples) -> Vec<ProfileRow> {
 /// The uniform layer a probe's profile should approach: the scene's mu(I) material on its
 /// slope, with the depth the probe measured. `None` without a mu(I) rheology or samples.
 pub fn uniform_layer(scene: &Scene, samples: &DepthProfileSamples) -> Option<UniformLayer> {
+    uniform_layer_of_depth(scene, samples.depth()?)
+}
+
+/// The uniform layer `depth` (m) deep of the scene's mu(I) material on its slope; `None`
+/// without a mu(I) rheology.
+pub fn uniform_layer_of_depth(scene: &Scene, depth: f64) -> Option<UniformLayer> {
     Some(UniformLayer {
-        depth: samples.depth()?,
+        depth,
         slope: scene.gravity.slope_deg.to_radians(),
         gravity: scene.gravity.magnitude,
         bulk_density: scene.material.density,
@@ -113,10 +120,10 @@ pub fn layer_errors(rows: &[ProfileRow], layer: &UniformLayer, dl: f64) -> Optio
 
 /// The profile as CSV: one line per bin with the measured means and, for a mu(I) scene on a
 /// slope, the uniform layer's exact values beside them.
-pub fn csv(scene: &Scene, samples: &DepthProfileSamples) -> String {
-    let layer = uniform_layer(scene, samples);
+pub fn csv(output: &ProbeOutput, samples: &DepthProfileSamples) -> String {
     let depth = samples.depth().unwrap_or(f64::NAN);
-    let g_depth = (scene.gravity.magnitude * depth).sqrt();
+    let layer = samples.depth().and_then(output.uniform_layer);
+    let g_depth = (output.gravity * depth).sqrt();
     let mut out = format!(
         "# depth profile {:?}: station x = {} m, half-width {} m, {} samples from t = {} s to {} s, measured depth H = {depth:.6} m\n",
         samples.spec.name,
@@ -154,10 +161,10 @@ pub fn csv(scene: &Scene, samples: &DepthProfileSamples) -> String {
 
 /// The profile as a PNG: U_d, p, tau, mu and I against y / H, with the uniform layer's exact
 /// curves for a mu(I) scene on a slope.
-pub fn png(scene: &Scene, samples: &DepthProfileSamples, path: &Path) -> Result<(), String> {
-    let layer = uniform_layer(scene, samples);
+pub fn png(output: &ProbeOutput, samples: &DepthProfileSamples, path: &Path) -> Result<(), String> {
     let depth = samples.depth().unwrap_or(f64::NAN);
-    let g_depth = (scene.gravity.magnitude * depth).sqrt();
+    let layer = samples.depth().and_then(output.uniform_layer);
+    let g_depth = (output.gravity * depth).sqrt();
     let rows = rows(samples);
     let exact_heights: Vec<f64> = (0..=50).map(|k| depth * k as f64 / 50.0).collect();
     let curve = |f: &dyn Fn(&UniformLayer, f64) -> Option<f64>| -> Vec<(f64, f64)> {
@@ -201,18 +208,22 @@ pub fn png(scene: &Scene, samples: &DepthProfileSamples, path: &Path) -> Result<
     ];
     let title = format!(
         "{}: depth profile at x = {} m, t = {}..{} s, H = {:.4} m",
-        scene.name, samples.spec.station, samples.spec.start, samples.spec.end, depth
+        output.scene_name, samples.spec.station, samples.spec.start, samples.spec.end, depth
     );
     profile_panels(path, &title, "y / H", &panels)
 }
 
 /// Writes `<dir>/<name>.csv` and `<dir>/<name>.png`; returns the paths written.
-pub fn write(scene: &Scene, samples: &DepthProfileSamples, dir: &Path) -> Result<Vec<PathBuf>, String> {
+pub fn write(
+    output: &ProbeOutput,
+    samples: &DepthProfileSamples,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, String> {
     let stem = dir.join(&samples.spec.name);
     let csv_path = stem.with_extension("csv");
-    std::fs::write(&csv_path, csv(scene, samples))
+    std::fs::write(&csv_path, csv(output, samples))
         .map_err(|e| format!("cannot write {}: {e}", csv_path.display()))?;
     let png_path = stem.with_extension("png");
-    png(scene, samples, &png_path)?;
+    png(output, samples, &png_path)?;
     Ok(vec![csv_path, png_path])
 }

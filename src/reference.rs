@@ -7,6 +7,7 @@ use crate::profiles::{layer_errors, rows, uniform_layer};
 use crate::runner::{Runner, Silent, Stop, Summary};
 use crate::scene::Reference;
 use crate::simulation::Simulation;
+use crate::systems::output::depth_profile::DepthProfileSamples;
 use std::path::Path;
 
 /// One error measure of a run: what it is and its value.
@@ -66,7 +67,7 @@ pub fn run_and_measure(
         Reference::Bagnold { probe } => {
             let summary = runner.run(sim, &mut Silent).map_err(stopped)?;
             let samples = sim
-                .depth_profiles()
+                .probes::<DepthProfileSamples>()
                 .iter()
                 .find(|samples| &samples.spec.name == probe)
                 .ok_or_else(|| format!("reference.probe: no probe named {probe:?}"))?;

@@ -1,11 +1,13 @@
 //! The run's report: `report.md` in the output folder, written after the probes, listing
-//! each probe's plots and files, the runout's key numbers (runout, final height, the time
-//! the flow stops), the surge front beside a `SurgeFront` reference, the pressure sensors'
-//! peaks and the `Fields` probes' images, time by time.
+//! the probes' key numbers (a runout's runout, final height and the time the flow stops, a
+//! pressure sensor's peak), the surge front beside a `SurgeFront` reference, each probe's
+//! plots and files, and the `Fields` probes' images, time by time.
 
-use crate::probes::{FieldImages, ProbeFiles, pressure_peak, runout_summary};
+use crate::probes::{FieldImages, ProbeFiles};
 use crate::scene::{Reference, Scene};
 use crate::simulation::Simulation;
+use crate::systems::output::ProbeRegistry;
+use crate::systems::output::runout::Runout;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -49,19 +51,13 @@ pub fn write(
             ))
         );
     }
-    let runouts = sim.runouts();
-    if !runouts.is_empty() {
-        out.push_str("\n## Runout\n\n");
-        for probe in runouts {
-            if let Some(summary) = runout_summary(probe) {
-                let _ = writeln!(
-                    out,
-                    "- `{}`: {}",
-                    probe.name,
-                    summary.describe(probe.stop_fraction)
-                );
-            }
+    let mut heading = None;
+    for (section, name, line) in ProbeRegistry::summaries(&sim.world) {
+        if heading != Some(section) {
+            heading = Some(section);
+            let _ = write!(out, "\n## {section}\n\n");
         }
+        let _ = writeln!(out, "- `{name}`: {line}");
     }
     if let (
         Some(surge),
@@ -73,7 +69,7 @@ pub fn write(
         out.push_str("\n## Surge front\n\n");
         match &surge.written {
             Ok(paths) => {
-                let runout = sim.runouts().first().map_or("", |r| r.name.as_str());
+                let runout = sim.probes::<Runout>().first().map_or("", |r| r.name.as_str());
                 let _ = writeln!(
                     out,
                     "The run's surge front Z = x_front / L (the extreme material particle + DL / 2, from the runout probe `{runout}`) against T = t sqrt(2 g / L), L = {column_width} m, beside the reference's measured points (`{data}`). Martin & Moyce's (1952) column was released by a gate that takes time to clear, while this run's column collapses from t = 0: the raw curve runs ahead of theirs. Nothing is shifted or fitted.\n"
@@ -89,20 +85,6 @@ pub fn write(
             }
             Err(e) => {
                 let _ = writeln!(out, "not drawn: {e}");
-            }
-        }
-    }
-    let sensors = sim.pressure_sensors();
-    if !sensors.is_empty() {
-        out.push_str("\n## Pressure sensors\n\n");
-        for sensor in sensors {
-            if let Some((time, peak)) = pressure_peak(sensor) {
-                let _ = writeln!(
-                    out,
-                    "- `{}`: peak {peak:.1} Pa at t = {time:.4} s ({} readings)",
-                    sensor.name,
-                    sensor.rows.len()
-                );
             }
         }
     }

@@ -5,21 +5,15 @@ use crate::interrupt::Interrupt;
 use crate::parameters::{Halt, SimClock, SolverParameters, Warnings};
 use crate::particles::{Column, ColumnRegistry, FrictionFactors, Kind, Kinds, Positions};
 use crate::recording::{PointFields, Recorder};
-use crate::scene::{DepthProfileSpec, Leave, Probe, Scene, TimeStep};
+use crate::scene::{Leave, Scene, TimeStep};
 use crate::schedule::{Assembly, Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
 use crate::state::StateRegistry;
 use crate::systems::boundaries::BoundarySettings;
-use crate::systems::output::bottom_pressure::{self, BottomPressure, BottomPressures};
-use crate::systems::output::depth_profile::{DepthProfileSamples, DepthProfiles};
-use crate::systems::output::pressure_sensor::{self, PressureSensor, PressureSensors};
-use crate::systems::output::runout::{self, Runout, Runouts};
-use crate::systems::output::surface_profile::{self, SurfaceProfile, SurfaceProfiles};
-use crate::systems::output::vertical_section::{self, VerticalSection, VerticalSections};
+use crate::systems::output::{ProbeRegistry, ProbeState, Probes};
 use crate::systems::{boundaries, motion, neighbours, output, output::record, pressure, time};
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::RunSystemOnce;
-use glam::DVec2;
 
 /// One system's share of a run's time.
 #[derive(Clone, Debug)]
@@ -92,17 +86,11 @@ impl Simulation {
                 remove_departed: scene.domain.leave == Leave::Remove,
             },
         );
-        output::install(a);
-        install_probes(scene, a);
+        output::install(a, &scene.probes);
         world.insert_resource(params);
 
-        let mut probe_frame_times: Vec<f64> = scene
-            .probes
-            .iter()
-            .flat_map(|probe| match probe {
-                Probe::Fields { times, .. } => times.as_slice(),
-                _ => &[],
-            })
+        let mut probe_frame_times: Vec<f64> = (scene.probes.iter())
+            .flat_map(|probe| probe.spec().frame_times())
             .copied()
             .collect();
         probe_frame_times.sort_by(f64::total_cmp);
@@ -127,26 +115,8 @@ impl Simulation {
             .and_then(|()| world.run_system_once(pressure::free_surface::tag_free_surface))
             .and_then(|()| world.run_system_once(pressure::equation_of_state::pressure))
             .expect("initial-state systems have their resources");
-        // The snapshot and runout probes see the initial state as their t = 0 sample.
-        let initial = |world: &mut World| -> Result<(), bevy_ecs::system::RunSystemError> {
-            if world.contains_resource::<VerticalSections>() {
-                world.run_system_once(vertical_section::sample_vertical_sections)?;
-            }
-            if world.contains_resource::<SurfaceProfiles>() {
-                world.run_system_once(surface_profile::sample_surface_profiles)?;
-            }
-            if world.contains_resource::<BottomPressures>() {
-                world.run_system_once(bottom_pressure::sample_bottom_pressures)?;
-            }
-            if world.contains_resource::<Runouts>() {
-                world.run_system_once(runout::sample_runouts)?;
-            }
-            if world.contains_resource::<PressureSensors>() {
-                world.run_system_once(pressure_sensor::sample_pressure_sensors)?;
-            }
-            Ok(())
-        };
-        initial(world).expect("probe systems have their resources");
+        // The probes that take it see the initial state as their t = 0 sample.
+        ProbeRegistry::sample_initial_state(world);
     }
 
     /// The point fields of this simulation's frames: with the mu(I) columns when the
@@ -330,43 +300,12 @@ impl Simulation {
         }
     }
 
-    /// The depth-profile probes' samples so far (empty without probes).
-    pub fn depth_profiles(&self) -> &[DepthProfileSamples] {
+    /// The states of the scene's probes of one kind, in the scene's order (empty without
+    /// such probes).
+    pub fn probes<T: ProbeState>(&self) -> &[T] {
         self.world
-            .get_resource::<DepthProfiles>()
+            .get_resource::<Probes<T>>()
             .map_or(&[], |p| p.0.as_slice())
-    }
-
-    /// The vertical-section probes' snapshots (empty without such probes).
-    pub fn vertical_sections(&self) -> &[VerticalSection] {
-        self.probes(|p: &VerticalSections| &p.0)
-    }
-
-    /// The free-surface profile probes' snapshots (empty without such probes).
-    pub fn surface_profiles(&self) -> &[SurfaceProfile] {
-        self.probes(|p: &SurfaceProfiles| &p.0)
-    }
-
-    /// The bottom-pressure probes' snapshots (empty without such probes).
-    pub fn bottom_pressures(&self) -> &[BottomPressure] {
-        self.probes(|p: &BottomPressures| &p.0)
-    }
-
-    /// The runout probes' time series (empty without such probes).
-    pub fn runouts(&self) -> &[Runout] {
-        self.probes(|p: &Runouts| &p.0)
-    }
-
-    /// The pressure sensors' readings (empty without such probes).
-    pub fn pressure_sensors(&self) -> &[PressureSensor] {
-        self.probes(|p: &PressureSensors| &p.0)
-    }
-
-    /// The probes held by resource `R`, if the scene has it.
-    fn probes<R: Resource, T>(&self, probes: impl Fn(&R) -> &Vec<T>) -> &[T] {
-        self.world
-            .get_resource::<R>()
-            .map_or(&[], |r| probes(r).as_slice())
     }
 
     /// Material particles removed so far for leaving the domain (0 with `domain.leave: Stop`).
@@ -402,119 +341,4 @@ fn check_fixed_time_step(scene: &Scene, params: &SolverParameters) -> Result<(),
         }
     }
     Ok(())
-}
-
-/// Inserts the resources of the scene's probes, each kind only if the scene declares one,
-/// and schedules their systems in the output stage.
-fn install_probes(scene: &Scene, a: &mut Assembly) {
-    let (params, world, step) = (a.params, &mut *a.world, &mut *a.schedule);
-    let (mut depth, mut sections, mut surfaces, mut bottoms, mut runouts, mut sensors) = (
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-    );
-    let (bottom, top, dl) = (params.domain_min.y, params.domain_max.y, params.lattice.dl);
-    for probe in &scene.probes {
-        match probe {
-            Probe::DepthProfile { .. } => {
-                let spec = DepthProfileSpec::new(probe).expect("a depth profile");
-                let above_bed = top - spec.bed;
-                depth.push(DepthProfileSamples::new(spec, above_bed, dl));
-            }
-            Probe::VerticalSection {
-                name,
-                x,
-                half_width,
-                times,
-            } => sections.push(VerticalSection::new(
-                name,
-                *x,
-                *half_width,
-                times,
-                (bottom, top),
-                dl,
-            )),
-            Probe::SurfaceProfile { name, times } => surfaces.push(SurfaceProfile::new(name, times, params)),
-            Probe::BottomPressure {
-                name,
-                times,
-                width,
-                bed,
-            } => bottoms.push(BottomPressure::new(name, times, *width, *bed, params)),
-            Probe::Runout {
-                name,
-                every,
-                origin,
-                bed,
-                stop_fraction,
-                front_depth,
-            } => runouts.push(Runout::new(
-                name,
-                (*every, *origin, *bed, *stop_fraction, *front_depth),
-                scene.end_time,
-                params,
-            )),
-            Probe::PressureSensor {
-                name,
-                from,
-                to,
-                every,
-            } => sensors.push(PressureSensor::new(
-                name,
-                (DVec2::from(*from), DVec2::from(*to)),
-                *every,
-                scene.end_time,
-                dl,
-            )),
-            // Drawn after the run from the recording's frames: nothing to sample.
-            Probe::Fields { .. } => {}
-        }
-    }
-    if !depth.is_empty() {
-        StateRegistry::insert(world, DepthProfiles(depth));
-        step.add(
-            Stage::Output,
-            "depth profiles",
-            output::depth_profile::sample_depth_profiles,
-        );
-    }
-    if !sections.is_empty() {
-        StateRegistry::insert(world, VerticalSections(sections));
-        step.add(
-            Stage::Output,
-            "vertical sections",
-            vertical_section::sample_vertical_sections,
-        );
-    }
-    if !surfaces.is_empty() {
-        StateRegistry::insert(world, SurfaceProfiles(surfaces));
-        step.add(
-            Stage::Output,
-            "surface profiles",
-            surface_profile::sample_surface_profiles,
-        );
-    }
-    if !bottoms.is_empty() {
-        StateRegistry::insert(world, BottomPressures(bottoms));
-        step.add(
-            Stage::Output,
-            "bottom pressures",
-            bottom_pressure::sample_bottom_pressures,
-        );
-    }
-    if !runouts.is_empty() {
-        StateRegistry::insert(world, Runouts(runouts));
-        step.add(Stage::Output, "runouts", runout::sample_runouts);
-    }
-    if !sensors.is_empty() {
-        StateRegistry::insert(world, PressureSensors(sensors));
-        step.add(
-            Stage::Output,
-            "pressure sensors",
-            pressure_sensor::sample_pressure_sensors,
-        );
-    }
 }

@@ -6,6 +6,12 @@ use talus::checkpoint::Checkpoint;
 use talus::particles::{ContinuityDensities, Positions, Pressures, Velocities};
 use talus::recording::{self, Recorder};
 use talus::systems::output::BinnedMeans;
+use talus::systems::output::bottom_pressure::BottomPressure;
+use talus::systems::output::depth_profile::DepthProfileSamples;
+use talus::systems::output::pressure_sensor::PressureSensor;
+use talus::systems::output::runout::Runout;
+use talus::systems::output::surface_profile::SurfaceProfile;
+use talus::systems::output::vertical_section::VerticalSection;
 use talus::{Scene, Simulation};
 
 /// Glass beads (mu(I), implicit viscous term, continuity density) released by a gate that is
@@ -49,7 +55,7 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
             .iter()
             .map(|n| n.to_bits()),
     );
-    for probe in sim.depth_profiles() {
+    for probe in sim.probes::<DepthProfileSamples>() {
         bits.push(probe.samples);
         bits.push(probe.depth_sum.to_bits());
         for bin in &probe.bins {
@@ -57,25 +63,25 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
             bits.extend(&bin.counts);
         }
     }
-    for probe in sim.vertical_sections() {
+    for probe in sim.probes::<VerticalSection>() {
         bits.extend(probe.times.taken.iter().map(|t| t.to_bits()));
         probe.snapshots.iter().for_each(|s| binned_bits(s, &mut bits));
     }
-    for probe in sim.bottom_pressures() {
+    for probe in sim.probes::<BottomPressure>() {
         bits.extend(probe.times.taken.iter().map(|t| t.to_bits()));
         probe.snapshots.iter().for_each(|s| binned_bits(s, &mut bits));
     }
-    for probe in sim.surface_profiles() {
+    for probe in sim.probes::<SurfaceProfile>() {
         bits.extend(probe.times.taken.iter().map(|t| t.to_bits()));
         bits.extend(probe.heights.iter().flatten().map(|h| h.to_bits()));
     }
-    for probe in sim.runouts() {
+    for probe in sim.probes::<Runout>() {
         for r in &probe.rows {
             bits.extend([r.time, r.left, r.right, r.height, r.kinetic, r.potential].map(f64::to_bits));
         }
         bits.extend(probe.surface.iter().map(|h| h.to_bits()));
     }
-    for sensor in sim.pressure_sensors() {
+    for sensor in sim.probes::<PressureSensor>() {
         bits.push(sensor.rows.len() as u64);
         for r in &sensor.rows {
             bits.extend([r.time, r.pressure].map(f64::to_bits));

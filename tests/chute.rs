@@ -9,6 +9,10 @@ mod watch;
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::profiles::{layer_errors, rows, uniform_layer};
 use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Slip, Wall, WallModel};
+use talus::systems::output::bottom_pressure::BottomPressure;
+use talus::systems::output::bottom_pressure::BottomPressureSpec;
+use talus::systems::output::depth_profile::DepthProfileSamples;
+use talus::systems::output::depth_profile::DepthProfileSpec;
 use talus::systems::stress::barker_gray2017_mu_i::BarkerGrayMuIRheology;
 use talus::{Scene, Simulation};
 
@@ -33,7 +37,7 @@ fn chute(slope_deg: f64, per_depth: f64, start: f64, end_time: f64) -> Scene {
     }];
     scene.gravity.slope_deg = slope_deg;
     scene.end_time = end_time;
-    scene.probes = vec![Probe::DepthProfile {
+    scene.probes = vec![Probe::DepthProfile(DepthProfileSpec {
         name: "profile".into(),
         station: 0.5 * period,
         half_width: 0.5 * period,
@@ -41,7 +45,7 @@ fn chute(slope_deg: f64, per_depth: f64, start: f64, end_time: f64) -> Scene {
         start,
         end: end_time,
         every: 0.01,
-    }];
+    })];
     scene
 }
 
@@ -67,7 +71,7 @@ fn layer_at_24_5_degrees_reaches_bagnolds_profile() {
     let scene = chute(24.5, 15.0, 2.5, 3.0);
     let mut sim = Simulation::new(&scene).unwrap();
     sim.run_until(scene.end_time).unwrap();
-    let samples = &sim.depth_profiles()[0];
+    let samples = &sim.probes::<DepthProfileSamples>()[0];
     let layer = uniform_layer(&scene, samples).unwrap();
     let profile = rows(samples);
     let errors = layer_errors(&profile, &layer, scene.particle_spacing).unwrap();
@@ -115,15 +119,15 @@ fn thin_layer_on_walls_of_the_materials_shear_reaches_bagnolds_profile() {
     let mut scene = chute(24.5, 6.0, 2.5, 3.0);
     scene.solver.walls = WallModel::ExtrapolatedShear;
     let period = scene.domain.max.0;
-    scene.probes.push(Probe::BottomPressure {
+    scene.probes.push(Probe::BottomPressure(BottomPressureSpec {
         name: "plate".into(),
         times: (0..6).map(|k| 2.5 + 0.1 * k as f64).collect(),
         width: period,
         bed: 0.0,
-    });
+    }));
     let mut sim = Simulation::new(&scene).unwrap();
     sim.run_until(scene.end_time).unwrap();
-    let samples = &sim.depth_profiles()[0];
+    let samples = &sim.probes::<DepthProfileSamples>()[0];
     let layer = uniform_layer(&scene, samples).unwrap();
     let errors = layer_errors(&rows(samples), &layer, scene.particle_spacing).unwrap();
     println!("depth {:.4} m; {errors:?}", layer.depth);
@@ -143,7 +147,7 @@ fn thin_layer_on_walls_of_the_materials_shear_reaches_bagnolds_profile() {
         .filter(|k| **k == Kind::Material)
         .count();
     let weight = material as f64 * scene.material.density * dl * dl * scene.gravity.magnitude / period;
-    let plate = &sim.bottom_pressures()[0];
+    let plate = &sim.probes::<BottomPressure>()[0];
     let stresses: Vec<(f64, f64)> = (0..plate.times.times.len())
         .map(|k| plate.stresses(k, 0))
         .collect();

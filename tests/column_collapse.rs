@@ -7,9 +7,9 @@
 
 use talus::analytical::{DepositBounds, steepest_slope_at_rest};
 use talus::plot::{LinePanel, Series, line_panels};
-use talus::probes::{RunoutSummary, runout_summary};
 use talus::scene::{Rheology, Slip, WallModel};
 use talus::systems::output::runout::Runout;
+use talus::systems::output::runout::{RunoutSummary, runout_summary};
 use talus::systems::stress::jop2006_mu_i::MuIRheology;
 use talus::{Scene, Simulation};
 
@@ -91,7 +91,7 @@ fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
 fn run(scene: &Scene) -> (RunoutSummary, Runout) {
     let mut sim = Simulation::new(scene).unwrap();
     sim.run_until(scene.end_time).unwrap();
-    let probe = sim.runouts()[0].clone();
+    let probe = sim.probes::<Runout>()[0].clone();
     (runout_summary(&probe).unwrap(), probe)
 }
 

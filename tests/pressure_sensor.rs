@@ -51,7 +51,7 @@ fn run() -> &'static Run {
         sim.run_until(scene.end_time).unwrap();
         Run {
             surface: surface(&sim, scene.particle_spacing),
-            sensors: sim.pressure_sensors().to_vec(),
+            sensors: sim.probes::<PressureSensor>().to_vec(),
             scene,
         }
     })

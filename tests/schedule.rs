@@ -3,6 +3,7 @@
 use talus::particles::{
     GateMembers, Kind, Kinds, PressureAccelerations, Viscosities, WallFrictions, WallParents,
 };
+use talus::systems::output::bottom_pressure::BottomPressure;
 use talus::systems::output::bottom_pressure::WALL;
 use talus::{Scene, Simulation};
 
@@ -53,7 +54,7 @@ fn a_bottom_pressure_probe_runs_without_rheology() {
     let probe = r#"probes: [BottomPressure(name: "plate", times: [0.0, 0.02], width: 0.05)],"#;
     let mut sim = Simulation::new(&scene("Inviscid", &format!("{walls} {probe}"))).unwrap();
     sim.run_until(0.02).unwrap();
-    let plate = &sim.bottom_pressures()[0];
+    let plate = &sim.probes::<BottomPressure>()[0];
     for k in 0..2 {
         let loaded = plate.snapshots[k].mean(0, WALL).unwrap();
         assert!(

@@ -13,17 +13,22 @@
 mod error;
 mod overrides;
 mod parameters;
-mod probes;
 mod solver;
 mod validate;
 
 pub use crate::systems::boundaries::Side;
 pub use crate::systems::boundaries::gates::Release;
+pub use crate::systems::output::Probe;
+pub use crate::systems::output::fields::{FieldsSpec, ParticleField};
+pub use crate::systems::output::{
+    bottom_pressure::BottomPressureSpec, depth_profile::DepthProfileSpec,
+    pressure_sensor::PressureSensorSpec, runout::RunoutSpec, surface_profile::SurfaceProfileSpec,
+    vertical_section::VerticalSectionSpec,
+};
 pub use crate::systems::stress::Rheology;
 pub use crate::systems::stress::jop2006_mu_i::MuIRegularisation;
 pub use error::SceneError;
 use error::offset_of;
-pub use probes::{DepthProfileSpec, ParticleField, Probe};
 pub use solver::*;
 
 use serde::{Deserialize, Serialize};
@@ -260,9 +265,6 @@ mod defaults {
         4.0
     }
     pub fn output_interval() -> f64 {
-        0.01
-    }
-    pub fn stop_fraction() -> f64 {
         0.01
     }
     pub fn gravity() -> f64 {

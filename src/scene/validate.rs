@@ -2,9 +2,7 @@
 //! each failure names the offending field's path and why.
 
 use super::*;
-
-/// The most samples a probe may take over a run (its `every` against `end_time`).
-const MAX_PROBE_SAMPLES: f64 = 1e6;
+use crate::systems::output::ProbeBounds;
 
 /// The most frames a run may record (`end_time / output_interval`): a million frames of even
 /// a small scene fill a disk, and the adaptive step lands on each frame, so a tiny interval
@@ -40,8 +38,10 @@ impl Scene {
                 let names: Vec<String> = self
                     .probes
                     .iter()
-                    .filter_map(DepthProfileSpec::new)
-                    .map(|d| d.name)
+                    .filter_map(|probe| match probe {
+                        Probe::DepthProfile(d) => Some(d.name.clone()),
+                        _ => None,
+                    })
                     .collect();
                 if names.contains(probe) {
                     Ok(())
@@ -273,6 +273,13 @@ impl Scene {
                 format!("must be > 0 s, got {}", self.output_interval),
             );
         }
+        let bounds = ProbeBounds {
+            min,
+            max,
+            dl,
+            end_time: self.end_time,
+            has_regime: matches!(self.material.rheology, Rheology::MuI(_)),
+        };
         for (k, probe) in self.probes.iter().enumerate() {
             let field = |name: &str| format!("probes[{k}].{name}");
             let name = probe.name();
@@ -292,172 +299,10 @@ impl Scene {
                     format!("{name:?} is taken by an earlier probe (their files would clash)"),
                 );
             }
-            let inside_x = |x: f64| x.is_finite() && x >= min.0 && x <= max.0;
-            let inside_y = |y: f64| y.is_finite() && y >= min.1 && y < max.1;
-            let check_bed = |bed: f64| match inside_y(bed) {
-                true => Ok(()),
-                false => fail(&field("bed"), format!("must lie inside the domain, got {bed}")),
-            };
-            let check_half_width = |half_width: f64| match half_width.is_finite() && half_width >= 0.5 * dl {
-                true => Ok(()),
-                false => fail(
-                    &field("half_width"),
-                    format!("must be at least DL / 2 = {} m, got {half_width}", 0.5 * dl),
-                ),
-            };
-            // A sampling interval must be positive and leave at most MAX_PROBE_SAMPLES samples
-            // over the run: an interval below the clock's resolution would never advance.
-            let check_every = |every: f64| match finite_positive(every)
-                && self.end_time / every <= MAX_PROBE_SAMPLES
-            {
-                true => Ok(()),
-                false => fail(
-                    &field("every"),
-                    format!(
-                        "must be > 0 s and leave at most {MAX_PROBE_SAMPLES:e} samples over end_time = {} s, got {every:e}",
-                        self.end_time
-                    ),
-                ),
-            };
-            let check_times = |times: &[f64]| {
-                let ordered = times.windows(2).all(|w| w[0] <= w[1]);
-                let within = times
-                    .iter()
-                    .all(|t| t.is_finite() && *t >= 0.0 && *t <= self.end_time);
-                match !times.is_empty() && ordered && within {
-                    true => Ok(()),
-                    false => fail(
-                        &field("times"),
-                        format!(
-                            "must be one or more times in ascending order within [0, end_time = {}] s",
-                            self.end_time
-                        ),
-                    ),
-                }
-            };
-            match probe {
-                Probe::DepthProfile { .. } => {
-                    let d = DepthProfileSpec::new(probe).expect("a depth profile");
-                    if !inside_x(d.station) {
-                        return fail(
-                            &field("station"),
-                            format!("must lie inside the domain, got {}", d.station),
-                        );
-                    }
-                    check_bed(d.bed)?;
-                    check_half_width(d.half_width)?;
-                    if !(d.start.is_finite() && d.start >= 0.0 && d.end >= d.start && d.end <= self.end_time)
-                    {
-                        return fail(
-                            &field("start"),
-                            "the window must satisfy 0 <= start <= end <= end_time".into(),
-                        );
-                    }
-                    check_every(d.every)?;
-                }
-                Probe::VerticalSection {
-                    x, half_width, times, ..
-                } => {
-                    if !inside_x(*x) {
-                        return fail(&field("x"), format!("must lie inside the domain, got {x}"));
-                    }
-                    check_half_width(*half_width)?;
-                    check_times(times)?;
-                }
-                Probe::SurfaceProfile { times, .. } => check_times(times)?,
-                Probe::BottomPressure {
-                    times, width, bed, ..
-                } => {
-                    check_times(times)?;
-                    if !(width.is_finite() && *width >= dl && *width <= max.0 - min.0) {
-                        return fail(
-                            &field("width"),
-                            format!("must lie between DL = {dl} m and the domain's width, got {width}"),
-                        );
-                    }
-                    check_bed(*bed)?;
-                }
-                Probe::Runout {
-                    every,
-                    origin,
-                    bed,
-                    stop_fraction,
-                    front_depth,
-                    ..
-                } => {
-                    check_every(*every)?;
-                    if !inside_x(*origin) {
-                        return fail(
-                            &field("origin"),
-                            format!("must lie inside the domain, got {origin}"),
-                        );
-                    }
-                    check_bed(*bed)?;
-                    if !(*stop_fraction > 0.0 && *stop_fraction < 1.0) {
-                        return fail(
-                            &field("stop_fraction"),
-                            format!("must lie in (0, 1), got {stop_fraction}"),
-                        );
-                    }
-                    if let Some(depth) = front_depth
-                        && !finite_positive(*depth)
-                    {
-                        return fail(&field("front_depth"), format!("must be > 0 m, got {depth}"));
-                    }
-                }
-                Probe::PressureSensor { from, to, every, .. } => {
-                    for (end, at) in [("from", from), ("to", to)] {
-                        let inside = at.0.is_finite()
-                            && at.1.is_finite()
-                            && (min.0..=max.0).contains(&at.0)
-                            && (min.1..=max.1).contains(&at.1);
-                        if !inside {
-                            return fail(
-                                &field(end),
-                                format!("must be a finite point inside the domain, got {at:?}"),
-                            );
-                        }
-                    }
-                    check_every(*every)?;
-                }
-                Probe::Fields {
-                    times, fields, view, ..
-                } => {
-                    check_times(times)?;
-                    if fields.is_empty() {
-                        return fail(&field("fields"), "must name one field or more".into());
-                    }
-                    for (f, &drawn) in fields.iter().enumerate() {
-                        let at = field(&format!("fields[{f}]"));
-                        if fields[..f].contains(&drawn) {
-                            return fail(
-                                &at,
-                                format!("{drawn:?} is listed twice (their images would clash)"),
-                            );
-                        }
-                        if drawn == ParticleField::Regime
-                            && !matches!(self.material.rheology, Rheology::MuI(_))
-                        {
-                            return fail(
-                                &at,
-                                "the scene has no flow regime: Regime needs the MuI rheology".into(),
-                            );
-                        }
-                    }
-                    if let Some((lo, hi)) = view
-                        && !([lo.0, lo.1, hi.0, hi.1].iter().all(|v| v.is_finite())
-                            && hi.0 > lo.0
-                            && hi.1 > lo.1)
-                    {
-                        return fail(
-                            &field("view"),
-                            format!(
-                                "must be ((x0, y0), (x1, y1)), finite, with x1 > x0 and y1 > y0, got ({lo:?}, {hi:?})"
-                            ),
-                        );
-                    }
-                }
-            }
+            probe
+                .spec()
+                .check(&bounds)
+                .map_err(|(name, message)| (field(&name), message))?;
         }
         if self.blocks.is_empty() {
             return fail("blocks", "a scene needs at least one block of material".into());

@@ -1,8 +1,8 @@
 //! Reorders all particle columns by grid cell so that neighbours are near in memory
 //! (like SPlisHSPlasH's periodic z-sort). Runs every `solver.reorder_every` steps.
 //!
-//! Reads and writes: every column (through `ColumnRegistry`), NeighbourGrid.
-//! Index-valued columns (WallParents) are remapped to the new indices.
+//! Every registered column is permuted (through `ColumnRegistry`); index-valued columns
+//! (WallParents) are remapped to the new indices.
 
 use crate::grid::NeighbourGrid;
 use crate::parameters::SimClock;

@@ -22,10 +22,6 @@
 //! 1.4 % below tan theta: `tests/chute.rs`, the thin layer).
 //! The thesis's dam-break pressures (figure 16) are the pressures at 1.5, 2 and 3 tau_c; its
 //! tactile sensor averages over 20 sensels across the flume.
-//!
-//! Reads: SimClock, SolverParameters, NeighbourGrid, Kinds, Positions, Velocities, Pressures,
-//! and where the scene has a rheology Viscosities, WallOffsets, WallFrictions and WallGrips
-//! (where its walls are not all no-slip). Writes: BottomPressures.
 
 /// The quantities per window: the first material row's pressure, the wall particles', the
 /// first row's speed, and the normal and shear forces of the plate on each material particle.
@@ -36,17 +32,68 @@ pub const NORMAL: usize = 3;
 pub const SHEAR: usize = 4;
 const QUANTITIES: usize = SHEAR + 1;
 
-use super::{BinnedMeans, SnapshotTimes};
+use super::{
+    BinnedMeans, ProbeBounds, ProbeOutput, ProbeSpec, ProbeState, Probes, SnapshotTimes, add_probe,
+    snapshot_label, write_pair,
+};
 use crate::grid::NeighbourGrid;
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{
     Kind, Kinds, Positions, Pressures, Velocities, Viscosities, WallFrictions, WallGrips, WallOffsets,
 };
+use crate::plot::{LinePanel, Series};
+use crate::schedule::Assembly;
 use crate::systems::boundaries::wall_friction::wall_pressure_term;
 use crate::systems::motion::viscous_solve::{ViscousOperator, WallFriction};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The load on the plate at given times, as a force plate reads it, over windows
+/// `width` wide tiled across the domain from its left edge: the mean pressure of the
+/// material particles in the first row above the bed (0 <= y - bed < DL), and of the
+/// plate's wall particles (-DL <= y - bed < 0), 0 where nothing lies on a window; the
+/// shear stress the material exerts on the plate along x (in a scene with a rheology),
+/// and its ratio to the plate's pressure, the bed's apparent friction.
+/// Written as `<name>.csv` and `<name>.png`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BottomPressureSpec {
+    /// File stem of the probe's outputs.
+    pub name: String,
+    /// Snapshot times (s), as for `VerticalSection`.
+    pub times: Vec<f64>,
+    /// Width of a sensor window (m), at least DL.
+    pub width: f64,
+    /// y of the plate (m). Default: 0.
+    #[serde(default)]
+    pub bed: f64,
+}
+
+impl ProbeSpec for BottomPressureSpec {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn check(&self, bounds: &ProbeBounds) -> Result<(), (String, String)> {
+        bounds.check_times(&self.times)?;
+        let (dl, span) = (bounds.dl, bounds.max.0 - bounds.min.0);
+        if !(self.width.is_finite() && self.width >= dl && self.width <= span) {
+            return Err((
+                "width".into(),
+                format!("must lie between DL = {dl} m and the domain's width, got {}", self.width),
+            ));
+        }
+        bounds.check_bed(self.bed)
+    }
+
+    fn install(&self, a: &mut Assembly) {
+        let plate = BottomPressure::new(&self.name, &self.times, self.width, self.bed, a.params);
+        add_probe(a, plate, "bottom pressures", sample_bottom_pressures);
+    }
+}
 
 /// One probe: its windows and a snapshot of their means per time, allocated at set-up.
 /// Window k spans [left + k width, left + (k + 1) width).
@@ -87,10 +134,6 @@ impl BottomPressure {
     }
 }
 
-/// Every bottom-pressure probe of the scene.
-#[derive(Resource, Clone, Debug, Default, Serialize, Deserialize)]
-pub struct BottomPressures(pub Vec<BottomPressure>);
-
 /// The columns the plate's shear stress needs: those of a scene with a rheology.
 #[derive(bevy_ecs::system::SystemParam)]
 pub struct ShearColumns<'w> {
@@ -109,7 +152,7 @@ pub fn sample_bottom_pressures(
     positions: Res<Positions>,
     pressures: Res<Pressures>,
     shear: ShearColumns,
-    mut probes: ResMut<BottomPressures>,
+    mut probes: ResMut<Probes<BottomPressure>>,
 ) {
     let (dl, lattice) = (params.lattice.dl, &params.lattice);
     let kernel = lattice.kernel();
@@ -168,4 +211,85 @@ pub fn sample_bottom_pressures(
             }
         }
     }
+}
+
+impl ProbeState for BottomPressure {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn write(&self, output: &ProbeOutput, dir: &Path) -> Result<Vec<PathBuf>, String> {
+        write_bottom_pressure(output.scene_name, self, dir)
+    }
+}
+
+fn write_bottom_pressure(scene_name: &str, probe: &BottomPressure, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let x = |b: usize| probe.left + (b as f64 + 0.5) * probe.width;
+    let mut out = format!(
+        "# bottom pressure {:?} of {}: over windows {} m wide, the mean p and speed of the material in the first row above y = {} m, the mean p of the plate's wall particles below it, and the normal and shear stresses sigma_b, tau_b (along x) the material exerts on the plate (the plate particles' pressure and viscous forces on the window's material, per metre); friction = tau_b / sigma_b, the bed's apparent friction; x is the window's centre; p = 0 on a window nothing lies on, friction NaN where sigma_b <= 0\n",
+        probe.name, scene_name, probe.width, probe.bed
+    );
+    out.push_str(
+        "t_requested_s,t_s,x_m,p_material_Pa,material_particles,speed_material_m_s,p_wall_Pa,wall_particles,sigma_b_Pa,tau_b_Pa,loaded_particles,friction\n",
+    );
+    let (mut material, mut wall, mut shear) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, snapshot) in probe.snapshots.iter().enumerate() {
+        let p = |b: usize, q: usize| snapshot.mean(b, q).unwrap_or(0.0);
+        for b in 0..snapshot.bins() {
+            let (sigma, tau) = probe.stresses(k, b);
+            let friction = if sigma > 0.0 { tau / sigma } else { f64::NAN };
+            let _ = writeln!(
+                out,
+                "{},{:.6},{:.6},{:.4},{},{:.5},{:.4},{},{:.4},{:.4},{},{:.4}",
+                probe.times.times[k],
+                probe.times.taken[k],
+                x(b),
+                p(b, MATERIAL),
+                snapshot.count(b, MATERIAL),
+                p(b, SPEED),
+                p(b, WALL),
+                snapshot.count(b, WALL),
+                sigma,
+                tau,
+                snapshot.count(b, SHEAR),
+                friction
+            );
+        }
+        // Each plot spans the windows its pressure loads, with one more on each side: the
+        // first material row's, and the plate's under the material, which may float above it.
+        // The shear stress is drawn over the plate's loaded windows.
+        let span = |q: usize| {
+            let loaded: Vec<usize> = (0..snapshot.bins()).filter(|&b| p(b, q) > 0.0).collect();
+            match (loaded.first(), loaded.last()) {
+                (Some(&a), Some(&b)) => a.saturating_sub(1)..(b + 2).min(snapshot.bins()),
+                _ => 0..0,
+            }
+        };
+        let series = |q: usize, value: &dyn Fn(usize) -> f64| Series {
+            label: snapshot_label(&probe.times, k),
+            points: span(q).map(|b| (x(b), value(b))).collect(),
+        };
+        material.push(series(MATERIAL, &|b| p(b, MATERIAL)));
+        wall.push(series(WALL, &|b| p(b, WALL)));
+        shear.push(series(WALL, &|b| probe.stresses(k, b).1));
+    }
+    let panels = [
+        LinePanel {
+            horizontal: "x (m)",
+            vertical: "p of the first material row (Pa)",
+            series: material,
+        },
+        LinePanel {
+            horizontal: "x (m)",
+            vertical: "p of the plate's wall particles (Pa)",
+            series: wall,
+        },
+        LinePanel {
+            horizontal: "x (m)",
+            vertical: "shear stress on the plate along x (Pa)",
+            series: shear,
+        },
+    ];
+    let title = format!("{}: load on the plate over {} m windows", scene_name, probe.width);
+    write_pair(dir, &probe.name, &out, &title, &panels)
 }

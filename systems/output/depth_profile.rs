@@ -5,17 +5,81 @@
 //! over all samples give the profile; the flow depth H is measured from the particles as the
 //! volume they fill over the strip's width. Non-finite values (I where p = 0) are left out
 //! of a bin's mean and counted.
-//!
-//! Reads: SimClock, SolverParameters, Kinds, Positions, Velocities, Pressures, and, when the
-//! rheology provides them, Viscosities, StrainRates, FrictionFactors, InertialNumbers.
-//! Writes: DepthProfiles.
 
-use super::{StressColumns, material};
+use super::{ProbeBounds, ProbeOutput, ProbeSpec, ProbeState, Probes, StressColumns, add_probe, material};
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{Kinds, Positions, Pressures, Velocities};
-use crate::scene::DepthProfileSpec;
+use crate::schedule::Assembly;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Profiles along the bed normal at a station: velocity, U_d = |u| / sqrt(g H), pressure,
+/// shear stress, mu and I. Material particles with |x - station| <= half_width (minimum
+/// image along a periodic x) are binned by height above the bed in bins one DL high,
+/// and each bin's mean is taken over all samples from `start` to `end`. The flow depth
+/// H is measured from the particles, as the volume they fill over the strip's width
+/// (particles times DL^2 over 2 half_width).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DepthProfileSpec {
+    /// File stem of the probe's outputs, `<name>.csv` and `<name>.png`.
+    pub name: String,
+    /// x of the strip's centre (m).
+    pub station: f64,
+    /// Half-width of the strip along x (m).
+    pub half_width: f64,
+    /// y of the bed (m). Default: 0.
+    #[serde(default)]
+    pub bed: f64,
+    /// First sample time (s).
+    pub start: f64,
+    /// Last sample time (s); equal to `start` for a single snapshot.
+    pub end: f64,
+    /// Time between samples (s): a sample is taken at the first step at or after each
+    /// sample time. Default: 0.01.
+    #[serde(default = "crate::systems::output::default_every")]
+    pub every: f64,
+}
+
+impl ProbeSpec for DepthProfileSpec {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn check(&self, bounds: &ProbeBounds) -> Result<(), (String, String)> {
+        bounds.check_x("station", self.station)?;
+        bounds.check_bed(self.bed)?;
+        bounds.check_half_width(self.half_width)?;
+        let (start, end) = (self.start, self.end);
+        if !(start.is_finite() && start >= 0.0 && end >= start && end <= bounds.end_time) {
+            return Err((
+                "start".into(),
+                "the window must satisfy 0 <= start <= end <= end_time".into(),
+            ));
+        }
+        bounds.check_every(self.every)
+    }
+
+    fn install(&self, a: &mut Assembly) {
+        let above_bed = a.params.domain_max.y - self.bed;
+        let samples = DepthProfileSamples::new(self.clone(), above_bed, a.params.lattice.dl);
+        add_probe(a, samples, "depth profiles", sample_depth_profiles);
+    }
+}
+
+impl ProbeState for DepthProfileSamples {
+    /// Its window opens at `start`.
+    const SAMPLES_INITIAL_STATE: bool = false;
+
+    fn name(&self) -> &str {
+        &self.spec.name
+    }
+
+    fn write(&self, output: &ProbeOutput, dir: &Path) -> Result<Vec<PathBuf>, String> {
+        crate::profiles::write(output, self, dir)
+    }
+}
 
 /// Quantities summed per bin, in this order.
 pub const QUANTITIES: [&str; 7] = ["y", "u", "speed", "p", "tau", "mu", "I"];
@@ -65,10 +129,6 @@ impl DepthProfileSamples {
     }
 }
 
-/// Every depth-profile probe of the scene.
-#[derive(Resource, Clone, Debug, Default, Serialize, Deserialize)]
-pub struct DepthProfiles(pub Vec<DepthProfileSamples>);
-
 pub fn sample_depth_profiles(
     clock: Res<SimClock>,
     params: Res<SolverParameters>,
@@ -77,7 +137,7 @@ pub fn sample_depth_profiles(
     velocities: Res<Velocities>,
     pressures: Res<Pressures>,
     stresses: StressColumns,
-    mut probes: ResMut<DepthProfiles>,
+    mut probes: ResMut<Probes<DepthProfileSamples>>,
 ) {
     let dl = params.lattice.dl;
     let tolerance = 1e-9 * clock.time.abs().max(1.0);

@@ -7,10 +7,8 @@
 //! `domain.leave: Remove` (the default) a particle that left through a side with no wall is
 //! removed before the guard sees it (`systems/boundaries/departures.rs`): one still outside
 //! has crossed a wall.
-//!
-//! Reads: SolverParameters, SimClock, Kinds, Positions, Velocities, NumberDensities or
-//! ContinuityDensities (the density of the equation of state), Departures (with `Remove`).
-//! Writes: Halt.
+//! The compression is that of the density that feeds the equation of state (n*, or the
+//! continuity density).
 
 use crate::parameters::{Halt, SimClock, SolverParameters};
 use crate::particles::{ContinuityDensities, Kind, Kinds, NumberDensities, Positions, Velocities};

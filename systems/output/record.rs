@@ -8,12 +8,7 @@
 //!
 //! The density error is that of the number density that feeds the equation of state: n*,
 //! or the continuity density where the scene asks for it.
-//!
-//! Reads: SimClock, SolverParameters, Positions, Velocities, Pressures, Kinds,
-//! NumberDensities or ContinuityDensities, FrictionFactors, InertialNumbers, FlowRegimes
-//! (with mu(I)), ViscousSolveStats (with the implicit viscous term), Departures (with
-//! `domain.leave: Remove`). Writes: OutputClock,
-//! Recording, Halt (on a write error).
+//! A write error halts the run.
 
 use crate::parameters::{Halt, SimClock, SolverParameters};
 use crate::particles::{

@@ -9,18 +9,90 @@
 //!
 //! and the free surface of the latest row (as `surface_profile`), which after the run is the
 //! final deposit. The runout (L_inf - L_0) / L_0 (Lube et al. 2005), the final height and the
-//! time the flow stops are computed from the rows after the run (`src/probes.rs`), and, with
+//! time the flow stops are computed from the rows after the run, and, with
 //! `front_depth`, the fronts where the final deposit is at least that deep.
 //!
-//! Reads: SimClock, SolverParameters, Kinds, Positions, Velocities, FreeSurface.
-//! Writes: Runouts.
 
-use super::material;
 use super::surface_profile::{SURFACE_BIN, surface_bins, surface_heights};
+use super::{ProbeBounds, ProbeOutput, ProbeSpec, ProbeState, Probes, add_probe, material, write_pair};
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{FreeSurface, Kinds, Positions, Velocities};
+use crate::plot::{LinePanel, Series};
+use crate::schedule::Assembly;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Time series every `every` s and at the end of the run: the material's front on each
+/// side of `origin` (its extreme particle plus DL / 2), its maximum height above `bed`,
+/// kinetic energy and potential energy (J per metre of depth, particle mass rho DL^2).
+/// After the run: the final deposit's surface (as `SurfaceProfile`), the runout
+/// (L_inf - L_0) / L_0 on each side (L_0 the front at t = 0), the final height, and the
+/// time the flow stops: the first sample after the kinetic energy's peak from which on
+/// it stays below `stop_fraction` of the peak. Written as `<name>.csv`, `<name>.png`,
+/// `<name>_deposit.csv` and `<name>_deposit.png`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunoutSpec {
+    /// File stem of the probe's outputs.
+    pub name: String,
+    /// Time between samples (s). Default: 0.01.
+    #[serde(default = "crate::systems::output::default_every")]
+    pub every: f64,
+    /// x from which the fronts are measured (m): the column's centre, or its back wall.
+    /// Default: 0.
+    #[serde(default)]
+    pub origin: f64,
+    /// y of the plate (m), from which heights are measured. Default: 0.
+    #[serde(default)]
+    pub bed: f64,
+    /// Fraction of the peak kinetic energy below which the flow counts as stopped, in
+    /// (0, 1). Default: 0.01.
+    #[serde(default = "default_stop_fraction")]
+    pub stop_fraction: f64,
+    /// Depth (m) of the final deposit at its measured fronts: the summary also gives the
+    /// fronts where the deposit is at least this deep (the outer edges of the outermost
+    /// surface bins, 2 DL wide, that deep), a runout that converges with the particle
+    /// spacing where the extreme particle's does not. Two grain diameters is a natural
+    /// choice. Default: none.
+    #[serde(default)]
+    pub front_depth: Option<f64>,
+}
+
+fn default_stop_fraction() -> f64 {
+    0.01
+}
+
+impl ProbeSpec for RunoutSpec {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn check(&self, bounds: &ProbeBounds) -> Result<(), (String, String)> {
+        bounds.check_every(self.every)?;
+        bounds.check_x("origin", self.origin)?;
+        bounds.check_bed(self.bed)?;
+        if !(self.stop_fraction > 0.0 && self.stop_fraction < 1.0) {
+            return Err((
+                "stop_fraction".into(),
+                format!("must lie in (0, 1), got {}", self.stop_fraction),
+            ));
+        }
+        match self.front_depth {
+            Some(depth) if !(depth.is_finite() && depth > 0.0) => {
+                Err(("front_depth".into(), format!("must be > 0 m, got {depth}")))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    fn install(&self, a: &mut Assembly) {
+        let end_time = a.world.resource::<SimClock>().stop_at;
+        let probe = Runout::new(self, end_time, a.params);
+        add_probe(a, probe, "runouts", sample_runouts);
+    }
+}
 
 /// One sample of the time series.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
@@ -57,21 +129,17 @@ pub struct Runout {
 }
 
 impl Runout {
-    pub fn new(
-        name: &str,
-        (every, origin, bed, stop_fraction, front_depth): (f64, f64, f64, f64, Option<f64>),
-        end_time: f64,
-        params: &SolverParameters,
-    ) -> Self {
+    /// An empty probe for a run to `end_time` (s).
+    pub fn new(spec: &RunoutSpec, end_time: f64, params: &SolverParameters) -> Self {
         Self {
-            name: name.into(),
-            every,
-            origin,
-            bed,
-            stop_fraction,
-            front_depth,
+            name: spec.name.clone(),
+            every: spec.every,
+            origin: spec.origin,
+            bed: spec.bed,
+            stop_fraction: spec.stop_fraction,
+            front_depth: spec.front_depth,
             // The samples, the initial state and the last step's.
-            rows: Vec::with_capacity((end_time / every).ceil() as usize + 3),
+            rows: Vec::with_capacity((end_time / spec.every).ceil() as usize + 3),
             surface: vec![f64::NAN; surface_bins(params)],
             left: params.domain_min.x,
             bin: SURFACE_BIN * params.lattice.dl,
@@ -99,10 +167,6 @@ impl Runout {
     }
 }
 
-/// Every runout probe of the scene.
-#[derive(Resource, Clone, Debug, Default, Serialize, Deserialize)]
-pub struct Runouts(pub Vec<Runout>);
-
 pub fn sample_runouts(
     clock: Res<SimClock>,
     params: Res<SolverParameters>,
@@ -110,7 +174,7 @@ pub fn sample_runouts(
     positions: Res<Positions>,
     velocities: Res<Velocities>,
     free_surface: Res<FreeSurface>,
-    mut probes: ResMut<Runouts>,
+    mut probes: ResMut<Probes<Runout>>,
 ) {
     let dl = params.lattice.dl;
     let mass = params.density * dl * dl;
@@ -146,4 +210,218 @@ pub fn sample_runouts(
             probe.next += probe.every;
         }
     }
+}
+
+/// The key numbers of a runout probe.
+#[derive(Clone, Copy, Debug)]
+pub struct RunoutSummary {
+    /// Front distances from the origin at t = 0 (L_0) and at the end (L_inf), (left, right), m.
+    pub initial_fronts: (f64, f64),
+    pub final_fronts: (f64, f64),
+    /// (L_inf - L_0) / L_0 on each side; `None` on a side with no material at t = 0.
+    pub runout: (Option<f64>, Option<f64>),
+    /// The probe's `front_depth` (m) and, with it, the final fronts where the deposit is at
+    /// least that deep, from the origin (left, right, m; 0 on a side the deposit does not
+    /// reach that deep), and their (L - L_0) / L_0 against the same L_0.
+    pub front_depth: Option<f64>,
+    pub deep_fronts: Option<(f64, f64)>,
+    pub deep_runout: (Option<f64>, Option<f64>),
+    /// Heights above the bed at t = 0 and at the end (m).
+    pub initial_height: f64,
+    pub final_height: f64,
+    /// The kinetic energy's peak (J/m) and when (s).
+    pub peak_kinetic: f64,
+    pub peak_time: f64,
+    /// The first sample after the peak from which the kinetic energy stays below
+    /// `stop_fraction` of the peak; `None` if it has not by the end.
+    pub stop_time: Option<f64>,
+    /// Energy dissipated by the end: E_k + E_p at t = 0 minus E_k + E_p at the end (J/m).
+    pub dissipated: f64,
+    /// Time of the last sample (s).
+    pub end_time: f64,
+}
+
+impl RunoutSummary {
+    /// The key numbers in one line of text.
+    pub fn describe(&self, stop_fraction: f64) -> String {
+        let runout = |r: Option<f64>| r.map_or("n/a".into(), |r| format!("{r:.3}"));
+        let stop = match self.stop_time {
+            Some(t) => format!("stops (E_k below {stop_fraction} of its peak) at t = {t:.3} s"),
+            None => format!(
+                "has not stopped by t = {:.3} s (E_k above {stop_fraction} of its peak)",
+                self.end_time
+            ),
+        };
+        let deep = match (self.front_depth, self.deep_fronts) {
+            (Some(depth), Some((left, right))) => format!(
+                "; where the deposit is at least {depth:.4} m deep: L = {left:.4}, {right:.4} m, runout {}, {}",
+                runout(self.deep_runout.0),
+                runout(self.deep_runout.1)
+            ),
+            _ => String::new(),
+        };
+        format!(
+            "L_0 = {:.4}, {:.4} m and L_inf = {:.4}, {:.4} m (left, right): runout (L_inf - L_0) / L_0 = {}, {}{deep}; H_0 = {:.4} m, H_inf = {:.4} m ({:.3} H_0); kinetic energy peak {:.3e} J/m at t = {:.3} s; dissipated {:.3e} J/m; {stop}",
+            self.initial_fronts.0,
+            self.initial_fronts.1,
+            self.final_fronts.0,
+            self.final_fronts.1,
+            runout(self.runout.0),
+            runout(self.runout.1),
+            self.initial_height,
+            self.final_height,
+            self.final_height / self.initial_height,
+            self.peak_kinetic,
+            self.peak_time,
+            self.dissipated,
+        )
+    }
+}
+
+/// The key numbers of `probe`; `None` before its first sample.
+pub fn runout_summary(probe: &Runout) -> Option<RunoutSummary> {
+    let (first, last) = (probe.rows.first()?, probe.rows.last()?);
+    let (peak_index, peak) = probe.rows.iter().enumerate().fold((0, first), |best, (k, row)| {
+        if row.kinetic > best.1.kinetic {
+            (k, row)
+        } else {
+            best
+        }
+    });
+    let threshold = probe.stop_fraction * peak.kinetic;
+    let stop_time = match probe.rows[peak_index..]
+        .iter()
+        .rposition(|row| row.kinetic >= threshold)
+    {
+        Some(k) => probe.rows.get(peak_index + k + 1).map(|row| row.time),
+        None => None,
+    };
+    let relative = |initial: f64, end: f64| (initial > 0.0).then(|| (end - initial) / initial);
+    let deep_fronts = probe.front_depth.map(|depth| probe.fronts_deeper_than(depth));
+    Some(RunoutSummary {
+        initial_fronts: (first.left, first.right),
+        final_fronts: (last.left, last.right),
+        runout: (relative(first.left, last.left), relative(first.right, last.right)),
+        front_depth: probe.front_depth,
+        deep_fronts,
+        deep_runout: deep_fronts.map_or((None, None), |(left, right)| {
+            (relative(first.left, left), relative(first.right, right))
+        }),
+        initial_height: first.height,
+        final_height: last.height,
+        peak_kinetic: peak.kinetic,
+        peak_time: peak.time,
+        stop_time,
+        dissipated: first.kinetic + first.potential - last.kinetic - last.potential,
+        end_time: last.time,
+    })
+}
+
+impl ProbeState for Runout {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn write(&self, output: &ProbeOutput, dir: &Path) -> Result<Vec<PathBuf>, String> {
+        write_runout(output.scene_name, self, dir)
+    }
+
+    fn summary(&self) -> Option<(&'static str, String)> {
+        let summary = runout_summary(self)?;
+        Some(("Runout", summary.describe(self.stop_fraction)))
+    }
+}
+
+fn write_runout(scene_name: &str, probe: &Runout, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let Some(summary) = runout_summary(probe) else {
+        return Err("no sample taken".into());
+    };
+    let (e0, p0) = (
+        probe.rows[0].kinetic + probe.rows[0].potential,
+        probe.rows[0].potential,
+    );
+    let mut out = format!(
+        "# runout {:?} of {}: fronts from x = {} m (extreme material particle + DL / 2), height above y = {} m, energies per metre of depth (particle mass rho DL^2)\n# {}\n",
+        probe.name,
+        scene_name,
+        probe.origin,
+        probe.bed,
+        summary.describe(probe.stop_fraction)
+    );
+    out.push_str(
+        "t_s,left_front_m,right_front_m,max_height_m,kinetic_J_per_m,potential_J_per_m,dissipated_J_per_m\n",
+    );
+    for row in &probe.rows {
+        let _ = writeln!(
+            out,
+            "{:.6},{:.6},{:.6},{:.6},{:.6e},{:.6e},{:.6e}",
+            row.time,
+            row.left,
+            row.right,
+            row.height,
+            row.kinetic,
+            row.potential,
+            e0 - row.kinetic - row.potential
+        );
+    }
+    let series = |label: &str, f: &dyn Fn(&RunoutRow) -> f64| Series {
+        label: label.into(),
+        points: probe.rows.iter().map(|r| (r.time, f(r))).collect(),
+    };
+    let panels = [
+        LinePanel {
+            horizontal: "t (s)",
+            vertical: "front from the origin (m)",
+            series: vec![series("left", &|r| r.left), series("right", &|r| r.right)],
+        },
+        LinePanel {
+            horizontal: "t (s)",
+            vertical: "maximum height (m)",
+            series: vec![series("height", &|r| r.height)],
+        },
+        LinePanel {
+            horizontal: "t (s)",
+            vertical: "energy (J/m)",
+            series: vec![
+                series("kinetic", &|r| r.kinetic),
+                series("potential - initial", &|r| r.potential - p0),
+                series("dissipated", &|r| e0 - r.kinetic - r.potential),
+            ],
+        },
+    ];
+    let title = format!("{}: runout, height and energy", scene_name);
+    let mut written = write_pair(dir, &probe.name, &out, &title, &panels)?;
+
+    let x = |b: usize| probe.left + (b as f64 + 0.5) * probe.bin;
+    let points: Vec<(f64, f64)> = probe
+        .surface
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| h.is_finite())
+        .map(|(b, &h)| (x(b), h))
+        .collect();
+    let mut deposit = format!(
+        "# final deposit of {} at t = {:.4} s: h = highest free-surface material particle + DL / 2 in bins 2 DL = {} m wide\nx_m,h_m\n",
+        scene_name, summary.end_time, probe.bin
+    );
+    for (at, h) in &points {
+        let _ = writeln!(deposit, "{at:.6},{h:.6}");
+    }
+    let panels = [LinePanel {
+        horizontal: "x (m)",
+        vertical: "h (m)",
+        series: vec![Series {
+            label: format!("t = {:.3} s", summary.end_time),
+            points,
+        }],
+    }];
+    let title = format!("{}: final deposit", scene_name);
+    written.extend(write_pair(
+        dir,
+        &format!("{}_deposit", probe.name),
+        &deposit,
+        &title,
+        &panels,
+    )?);
+    Ok(written)
 }

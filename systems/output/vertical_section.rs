@@ -5,16 +5,56 @@
 //! mu and inertial number I are averaged per bin. Non-finite values (I where p = 0) are left
 //! out of a bin's mean and counted apart. The thesis's column-collapse profiles (figures 9 to
 //! 14) are these sections at x = +-0.01 .. +-0.04 m.
-//!
-//! Reads: SimClock, SolverParameters, Kinds, Positions, Velocities, Pressures, and, when the
-//! rheology provides them, Viscosities, StrainRates, FrictionFactors, InertialNumbers.
-//! Writes: VerticalSections.
 
-use super::{BinnedMeans, SnapshotTimes, StressColumns, material};
+use super::{
+    BinnedMeans, ProbeBounds, ProbeOutput, ProbeSpec, ProbeState, Probes, SnapshotTimes, StressColumns,
+    add_probe, material, snapshot_label, unit_suffix, write_pair,
+};
 use crate::parameters::{SimClock, SolverParameters};
 use crate::particles::{Kinds, Positions, Pressures, Velocities};
+use crate::plot::{LinePanel, Series};
+use crate::schedule::Assembly;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Snapshots along y at a station x, at given times: speed |u|, pressure p, shear stress
+/// tau_xy and |tau| = eta |eps| (eq. 19), mu and I, each the mean over the material
+/// particles with |x - station| <= half_width in bins one DL high from the domain's
+/// bottom. Written as `<name>.csv` and `<name>.png`, one curve per time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VerticalSectionSpec {
+    /// File stem of the probe's outputs.
+    pub name: String,
+    /// x of the section (m).
+    pub x: f64,
+    /// Half-width of the strip along x (m), at least DL / 2.
+    pub half_width: f64,
+    /// Snapshot times (s), ascending, in [0, end_time]; each is taken at the first step
+    /// at or after it (t = 0: the initial state).
+    pub times: Vec<f64>,
+}
+
+impl ProbeSpec for VerticalSectionSpec {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn check(&self, bounds: &ProbeBounds) -> Result<(), (String, String)> {
+        bounds.check_x("x", self.x)?;
+        bounds.check_half_width(self.half_width)?;
+        bounds.check_times(&self.times)
+    }
+
+    fn install(&self, a: &mut Assembly) {
+        let (params, dl) = (a.params, a.params.lattice.dl);
+        let span = (params.domain_min.y, params.domain_max.y);
+        let section = VerticalSection::new(&self.name, self.x, self.half_width, &self.times, span, dl);
+        add_probe(a, section, "vertical sections", sample_vertical_sections);
+    }
+}
 
 /// Quantities averaged per bin, in this order, with their units.
 pub const QUANTITIES: [(&str, &str); 7] = [
@@ -61,10 +101,6 @@ impl VerticalSection {
     }
 }
 
-/// Every vertical-section probe of the scene.
-#[derive(Resource, Clone, Debug, Default, Serialize, Deserialize)]
-pub struct VerticalSections(pub Vec<VerticalSection>);
-
 pub fn sample_vertical_sections(
     clock: Res<SimClock>,
     params: Res<SolverParameters>,
@@ -73,7 +109,7 @@ pub fn sample_vertical_sections(
     velocities: Res<Velocities>,
     pressures: Res<Pressures>,
     stresses: StressColumns,
-    mut probes: ResMut<VerticalSections>,
+    mut probes: ResMut<Probes<VerticalSection>>,
 ) {
     let dl = params.lattice.dl;
     for probe in probes.0.iter_mut() {
@@ -101,4 +137,60 @@ pub fn sample_vertical_sections(
             }
         }
     }
+}
+
+impl ProbeState for VerticalSection {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn write(&self, output: &ProbeOutput, dir: &Path) -> Result<Vec<PathBuf>, String> {
+        write_vertical_section(output.scene_name, self, dir)
+    }
+}
+
+fn write_vertical_section(scene_name: &str, probe: &VerticalSection, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut out = format!(
+        "# vertical section {:?} of {}: material within {} m of x = {} m, bin means one DL high; y is the bin's mean height; NaN where no finite value (I where p = 0)\n",
+        probe.name, scene_name, probe.half_width, probe.x
+    );
+    out.push_str("t_requested_s,t_s");
+    for (name, unit) in QUANTITIES {
+        let _ = write!(out, ",{name}_{}", unit_suffix(unit));
+    }
+    out.push_str(",particles\n");
+    for (k, snapshot) in probe.snapshots.iter().enumerate() {
+        for b in (0..snapshot.bins()).filter(|&b| snapshot.count(b, 0) > 0) {
+            let _ = write!(out, "{},{:.6}", probe.times.times[k], probe.times.taken[k]);
+            for q in 0..QUANTITIES.len() {
+                let _ = write!(out, ",{:.6}", snapshot.mean(b, q).unwrap_or(f64::NAN));
+            }
+            let _ = writeln!(out, ",{}", snapshot.count(b, 0));
+        }
+    }
+    // One curve per snapshot: the mean of quantity q against the bin's mean height.
+    let panel = |label: &'static str, q: usize| LinePanel {
+        horizontal: label,
+        vertical: "y (m)",
+        series: probe
+            .snapshots
+            .iter()
+            .enumerate()
+            .map(|(k, snapshot)| Series {
+                label: snapshot_label(&probe.times, k),
+                points: (0..snapshot.bins())
+                    .filter_map(|b| Some((snapshot.mean(b, q).unwrap_or(f64::NAN), snapshot.mean(b, 0)?)))
+                    .collect(),
+            })
+            .collect(),
+    };
+    let panels = [
+        panel("|u| (m/s)", 1),
+        panel("p (Pa)", 2),
+        panel("|tau| (Pa)", 4),
+        panel("mu = |tau| / p", 5),
+        panel("I", 6),
+    ];
+    let title = format!("{}: vertical section at x = {} m", scene_name, probe.x);
+    write_pair(dir, &probe.name, &out, &title, &panels)
 }

@@ -7,6 +7,8 @@ use crate::particles::{Kind, Kinds, Positions, Pressures, Velocities};
 use crate::profiles::{layer_errors, rows, uniform_layer};
 use crate::scene::{Block, Probe, Side, Slip, Wall};
 use crate::simulation::Simulation;
+use crate::systems::output::depth_profile::DepthProfileSamples;
+use crate::systems::output::depth_profile::DepthProfileSpec;
 use crate::validation::{Band, Case, Context, Curve, Length, Measured, Metric, Panel};
 
 pub const HYDROSTATIC: Case = Case {
@@ -129,7 +131,7 @@ fn periodic_strip(scene: &mut Scene, _: &Context) -> Result<(), String> {
         slip: Slip::NoSlip,
     }];
     scene.end_time = 3.0;
-    scene.probes = vec![Probe::DepthProfile {
+    scene.probes = vec![Probe::DepthProfile(DepthProfileSpec {
         name: "profile".into(),
         station: 0.5 * period,
         half_width: 0.5 * period,
@@ -137,14 +139,14 @@ fn periodic_strip(scene: &mut Scene, _: &Context) -> Result<(), String> {
         start: 2.5,
         end: 3.0,
         every: 0.01,
-    }];
+    })];
     Ok(())
 }
 
 /// Each depth profile's layer against Bagnold's and eq. 21 (metrics named by the probe where
 /// the scene has several).
 fn bagnold(context: &Context, sim: &Simulation) -> Result<Measured, String> {
-    let profiles = sim.depth_profiles();
+    let profiles = sim.probes::<DepthProfileSamples>();
     if profiles.is_empty() {
         return Err("the scene has no DepthProfile probe".into());
     }
@@ -195,7 +197,7 @@ fn bagnold_panels(context: &Context) -> Result<Vec<Panel>, String> {
         })
         .collect();
     Ok((context.scene.probes.iter())
-        .filter(|p| matches!(p, Probe::DepthProfile { .. }))
+        .filter(|p| matches!(p, Probe::DepthProfile(_)))
         .map(|p| Panel {
             key: p.name().to_string(),
             horizontal: "u / u_Bagnold(H)".into(),

@@ -10,6 +10,7 @@
 use crate::Scene;
 use crate::scene::{Block, Rheology};
 use crate::simulation::Simulation;
+use crate::systems::output::runout::Runout;
 use crate::validation::data::Profile;
 use crate::validation::{Case, Context, Curve, Length, Measured, Metric, Panel};
 
@@ -85,7 +86,10 @@ fn nearest_row(scene: &mut Scene, _: &Context) -> Result<(), String> {
 
 /// The run's final surface (m), from its Runout probe.
 pub fn final_surface(sim: &Simulation) -> Result<Profile, String> {
-    let probe = sim.runouts().first().ok_or("the scene has no Runout probe")?;
+    let probe = sim
+        .probes::<Runout>()
+        .first()
+        .ok_or("the scene has no Runout probe")?;
     let heights: Vec<f64> = probe.surface.iter().map(|h| h - probe.bed).collect();
     Ok(Profile::from_surface_bins(probe.left, probe.bin, &heights))
 }

@@ -7,7 +7,9 @@
 use crate::Scene;
 use crate::scene::Probe;
 use crate::simulation::Simulation;
+use crate::systems::output::pressure_sensor::PressureSensor;
 use crate::systems::output::runout::Runout;
+use crate::systems::output::runout::RunoutSpec;
 use crate::validation::data::Table;
 use crate::validation::{Case, Context, Curve, Length, Measured, Metric, Panel};
 
@@ -81,7 +83,7 @@ fn window_means(samples: &[(f64, f64)]) -> Vec<(f64, f64)> {
 
 /// The run's front probe.
 fn front_probe(sim: &Simulation) -> Result<&Runout, String> {
-    sim.runouts()
+    sim.probes::<Runout>()
         .first()
         .ok_or_else(|| "the scene has no Runout probe".to_string())
 }
@@ -114,7 +116,7 @@ fn trixi(context: &Context, sim: &Simulation) -> Result<Measured, String> {
         }],
     };
     for name in SENSORS {
-        let sensor = (sim.pressure_sensors().iter())
+        let sensor = (sim.probes::<PressureSensor>().iter())
             .find(|s| s.name == name)
             .ok_or_else(|| format!("the scene has no PressureSensor {name:?}"))?;
         let run: Vec<(f64, f64)> = (sensor.rows.iter())
@@ -213,14 +215,14 @@ pub const MARTIN_MOYCE: Case = Case {
 };
 
 fn front_probe_every_step(scene: &mut Scene, _: &Context) -> Result<(), String> {
-    scene.probes = vec![Probe::Runout {
+    scene.probes = vec![Probe::Runout(RunoutSpec {
         name: "front".into(),
         every: 0.002,
         origin: 0.0,
         bed: 0.0,
         stop_fraction: 0.01,
         front_depth: None,
-    }];
+    })];
     Ok(())
 }
 

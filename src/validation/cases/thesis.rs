@@ -13,6 +13,8 @@
 use crate::Scene;
 use crate::scene::{Probe, Rheology};
 use crate::simulation::Simulation;
+use crate::systems::output::surface_profile::SurfaceProfile;
+use crate::systems::output::surface_profile::SurfaceProfileSpec;
 use crate::validation::data::Profile;
 use crate::validation::{Case, Context, Curve, Length, Measured, Metric, Panel};
 
@@ -68,10 +70,10 @@ fn times(context: &Context) -> Result<Vec<f64>, String> {
 fn prepare(scene: &mut Scene, context: &Context) -> Result<(), String> {
     let times = times(context)?;
     scene.end_time = *times.last().ok_or("the reference has no row")?;
-    scene.probes = vec![Probe::SurfaceProfile {
+    scene.probes = vec![Probe::SurfaceProfile(SurfaceProfileSpec {
         name: PROBE.into(),
         times,
-    }];
+    })];
     Ok(())
 }
 
@@ -82,7 +84,7 @@ fn two_sided(scene: &Scene) -> bool {
 
 /// The run's surface at snapshot `k`, on x >= 0 (folded for a two-sided column).
 fn surface(scene: &Scene, sim: &Simulation, k: usize) -> Result<Profile, String> {
-    let probe = (sim.surface_profiles().iter())
+    let probe = (sim.probes::<SurfaceProfile>().iter())
         .find(|p| p.name == PROBE)
         .ok_or("the case's surface probe is missing")?;
     let whole = Profile::from_surface_bins(probe.left, 2.0 * scene.particle_spacing, &probe.heights[k]);
