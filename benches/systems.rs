@@ -1,23 +1,23 @@
 //! One benchmark per system of the step (issue 5), each law of the stress slot among them,
-//! and the whole step. Each system is built
-//! with `IntoSystem::into_system` and run alone on the world of
-//! `talus::bench::disordered_collapse`: a mu(I) column collapse (explicit stress term,
-//! continuity density, r_e = 4 DL) whose lattice was displaced by up to 0.2 DL and agitated,
-//! then warmed up for 20 steps (`src/bench.rs`). The moving columns (positions, velocities,
-//! accelerations) are put back before every run, untimed, so each run sees that state.
+//! and the whole step. Each system is built with `IntoSystem::into_system` and run alone on
+//! the world of `talus::bench::disordered_collapse`: a mu(I) column collapse (explicit
+//! stress term, continuity density, r_e = 4 DL) whose lattice was displaced by up to 0.2 DL
+//! and agitated, then warmed up for 20 steps (`src/bench.rs`). The moving columns
+//! (positions, velocities, accelerations) are put back before every run, untimed, so each
+//! run sees that state.
 //!
-//! Sizes: 10k and 100k particles; `TALUS_BENCH_1M=1` adds 1M (a 1M world takes minutes to
-//! prepare here). Threads: rayon's global pool, `RAYON_NUM_THREADS=1` for one.
+//! Sizes: 10k and 100k particles; `TALUS_BENCH_1M=1` adds 1M (a 1M world is slow to
+//! prepare). Threads: rayon's global pool, `RAYON_NUM_THREADS=1` for one.
 //!
 //! ```sh
 //! cargo bench --bench systems                      # every benchmark, all cores
 //! RAYON_NUM_THREADS=1 cargo bench --bench systems -- step
 //! ```
 //!
-//! Samples: 30 a benchmark, 20 for the whole step (a 100k step takes about half a second
-//! here). Counters: particles, so divan's items/s is particles per second (ns per particle is its
-//! inverse); `step_pairs` counts neighbour pairs instead. The implicit viscous solve is
-//! timed at 0 and 10 CG iterations: one iteration costs the difference over 10.
+//! Samples: 30 a benchmark, 20 for the whole step, the slowest to run. Counters: particles,
+//! so divan's items/s is particles per second (ns per particle is its inverse); `step_pairs`
+//! counts neighbour pairs instead. The implicit viscous solve is timed at 0 and 10 CG
+//! iterations: one iteration costs the difference over 10.
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::{IntoSystem, System};

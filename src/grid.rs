@@ -5,13 +5,12 @@
 //! passes (`systems/neighbours/grid.rs`). Those queries reach r_e exactly. Only the
 //! collision guard queries at positions moved since the build (r^{k+1}, after the
 //! corrector); its reach adds a skin that covers a step's displacement, which the time-step
-//! control bounds (see `systems/time/time_step.rs`). A second build costs one counting sort
-//! (17-21 ns a particle); a skin of DL / 2 on every query had cost (4.5 / 4)^2 = 1.27
-//! times the candidates in each of the four support passes (docs/performance.md, "Where the
-//! time goes").
+//! control bounds (see `systems/time/time_step.rs`). A second build costs one counting sort,
+//! where a skin of DL / 2 on every query would cost (4.5 / 4)^2 = 1.27 times the candidates
+//! in each of the four support passes (docs/performance.md, "Where the time goes").
 //! Cells are a third of r_e wide, and a query visits, row by row, only the cells that meet
-//! the disc of the reach around the particle: 1.46 times the disc's area on average, against
-//! 2.86 times for a 3 x 3 block of reach-wide cells (measured on `talus bench`).
+//! the disc of the reach around the particle: far less area outside the disc than a 3 x 3
+//! block of reach-wide cells, whose area is 9 / pi times the disc's.
 //! The passes that evaluate each pair once for both particles, and the buffer their sums
 //! share: `pair_sums.rs`.
 //! A row's cells are one contiguous range of the sorted entries. Along a periodic x axis the

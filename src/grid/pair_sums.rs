@@ -3,8 +3,7 @@
 //! Hamiltonian pressure force) evaluate each pair once, by its lower particle in cell order,
 //! and add its terms to both (`sum_over_pairs`): half the kernel evaluations, deterministic
 //! for any thread count (bands of rows r_e high, even ones then odd ones in parallel; a
-//! fixed order of every sum's terms). Measured on `talus bench`: the step about a quarter
-//! faster.
+//! fixed order of every sum's terms; docs/performance.md, "Where the time goes").
 
 use super::{CELLS_PER_SUPPORT, MAX_RANGES, NeighbourGrid, floor};
 use bevy_ecs::prelude::*;

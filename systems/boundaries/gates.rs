@@ -3,8 +3,7 @@
 //! is removed (its particles deleted from every column) at its `Remove` time, or once a
 //! lifted gate has left the domain.
 //!
-//! move_gates reads: SimClock, Gates, GateMembers; writes: Velocities, Positions.
-//! remove_open_gates: exclusive (changes the particle count).
+//! `remove_open_gates` takes the whole world, since it changes the particle count.
 
 use super::remove_particles;
 use crate::parameters::SimClock;

@@ -13,8 +13,9 @@
 //! forces on all the particles add up to the walls' normal load, a sliding plug feels
 //! mu_w times its normal load in all, as Coulomb's law says (tests/chute.rs: a layer on an
 //! inclined bed accelerates at g (sin theta - mu_w cos theta)). A cap on each pair's
-//! stress at mu_w p_i instead gave 8-9 % less, since the rows within r_e of the wall carry
-//! less pressure than the wall line; the wall particles' own pressure gave 9-10 % more.
+//! stress at mu_w p_i instead transmits too little, since the rows within r_e of the wall
+//! carry less pressure than the wall line, and with the wall particles' own pressure in
+//! place of p_i too much.
 //! The grip uses the velocities at the step's start, this step's eta and the last step's
 //! pressure (lagged, as eta is); the strain rate of the next step reads it too.
 

@@ -8,9 +8,8 @@
 //! and leaves the pressure, the stress and the collisions to keep the others out. Why: the
 //! wall and ghost particles repel by their pressure, which under a thin, fast front is the
 //! front's small load, and the particle collisions (`systems/motion/collision.rs`) act
-//! between particles, so a particle can pass between two wall particles DL apart: measured
-//! in the reservoir with `walls: ExtrapolatedShear` (a particle through the bed at
-//! x = 0.49 m, t = 0.40 s). Gates move or vanish, so their lines are not guarded.
+//! between particles, so a particle can pass between two wall particles DL apart. Gates move
+//! or vanish, so their lines are not guarded.
 
 use crate::parameters::SolverParameters;
 use crate::particles::{Kind, Kinds, Positions, Velocities};

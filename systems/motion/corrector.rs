@@ -7,11 +7,12 @@
 //! the stress term; they differ in the u* at which an implicit stress term is taken. Without
 //! a_p^{k-1} in u*, gravity's increment g dt is not yet held up by the pressure when the
 //! implicit stress term, stiff at eta ~ 1e3 Pa s, resists its shear against the resting
-//! walls, so the stress term carries part of the weight near a wall. Measured on the
-//! periodic layer at 19 deg, H/DL = 10, viscosity cap 1e5 Pa s: the pressure 5.6-7.7 % below
-//! the weight over the lower eight rows, every row yielding at mu_s and creeping at
-//! 2.0e-3 m/s; incremental: within 0.5-1.5 % of the weight, mu = tan theta and 2.2e-5 m/s,
-//! the cap's own creep.
+//! walls, so the stress term carries part of the weight near a wall: on a layer below yield
+//! the pressure falls short of the weight over the lower rows, which yield at mu_s and creep
+//! far faster than the viscosity cap allows. With the incremental splitting the pressure
+//! carries the weight, mu = tan theta, and the layer creeps only at the cap's own rate
+//! (tests/chute.rs, the layer at 19 deg for ten seconds; docs/physics.md, "Continuum and
+//! time splitting").
 //!
 //! Pressure gradient (eq. 8) at r*:
 //!   <grad p>_i = (D_m / n0) sum_j (p_j - p^_i) r_ij / |r_ij|^2 w_ij,
@@ -20,8 +21,9 @@
 //! that fed the equation of state (n*, or the continuity density when the scene asks for
 //! it), so that its work is the rate of that density's energy; each particle's p / n^2 is
 //! computed once, before the pair loop, and each pair's term once
-//! (`NeighbourGrid::sum_over_pairs`: it is antisymmetric in i and j), a third cheaper than a
-//! gather per particle (measured on `talus bench`). The other forms gather per particle.
+//! (`NeighbourGrid::sum_over_pairs`: it is antisymmetric in i and j), with half the kernel
+//! evaluations of a gather per particle (docs/performance.md, "Where the time goes"). The
+//! other forms gather per particle.
 
 use super::{Motion, apply_velocity_change, gather_accelerations};
 use crate::grid::{NeighbourGrid, PairSumBuffer};

@@ -6,8 +6,8 @@
 //! The stress divergence of a generalised Newtonian material is the MPS Laplacian (eq. 9)
 //! weighted by pair viscosities, div(eta grad u) for a smooth eta, or its projected form,
 //! div(eta (grad u + grad u^T)) (the scene's `solver.stress_divergence`; `viscous_solve.rs`
-//! states both and the pair viscosities). Wall and ghost particles take part with the velocity extrapolated
-//! through the wall (no slip). Only material particles move.
+//! states both and the pair viscosities). Wall and ghost particles take part with the
+//! velocity extrapolated through the wall (no slip). Only material particles move.
 //!
 //! `predict` takes the stress term at u^k (forward Euler); `predict_implicit` at u*
 //! (backward Euler, solved in `viscous_solve.rs`), from the same operator.

@@ -24,26 +24,25 @@
 //!   `solver.viscosity_mean` names, by default its rheology's (`Rheology::viscosity_mean`):
 //!   - arithmetic, (eta_i + eta_j) / 2, for mu(I): the harmonic mean of Shakibaeinia & Jin
 //!     (2011) vanishes with either viscosity, and a mu(I) material has eta = 0 wherever
-//!     p = 0 (its free surface) and a viscosity that scatters over decades: measured on the
-//!     periodic chute at H/DL = 10, the harmonic mean let the layer accelerate to 3.7 m/s in
-//!     1.5 s (steady Bagnold surface speed 0.42 m/s); the arithmetic mean holds it within 8 %
-//!     of Bagnold;
+//!     p = 0 (its free surface) and a viscosity that scatters over decades: with the
+//!     harmonic mean the layer on the periodic chute accelerates far past Bagnold's steady
+//!     speed, where the arithmetic mean holds it near Bagnold's profile (tests/chute.rs);
 //!   - harmonic, 2 eta_i eta_j / (eta_i + eta_j), for the yield-stress fluids: with the
 //!     arithmetic mean a sheared particle within r_e of a plug (eta ~ tau_y m, 100 to 1000
 //!     times the sheared fluid's) is dragged by half the plug's viscosity, and the plug looks
-//!     r_e wider. Plane plug flow at h/DL = 20 and 40 (tests/yield_stress.rs): Bingham 32.1 %
-//!     and 9.1 % off the exact profile with the arithmetic mean, 4.5 % and 2.5 % with the
-//!     harmonic; Herschel-Bulkley 57.3 % and 22.9 %, against 19.0 % and 4.7 %.
+//!     r_e wider. In plane plug flow the harmonic mean brings the Bingham and
+//!     Herschel-Bulkley profiles much closer to the exact ones than the arithmetic mean
+//!     (tests/yield_stress.rs, the table of errors by mean).
 //! - With a wall or ghost particle j, eta_ij = beta_ij eta_i: the material particle's own
 //!   viscosity (a boundary particle has no rheology of its own), or beta_ij times the pair
-//!   mean where walls hold a stress (`WallModel::Extrapolated`, `ExtrapolatedShear`); beta_ij is the no-slip
-//!   factor of Morris, Fox & Zhu (1997), which makes j stand for the velocity extrapolated
-//!   linearly through the wall line, v_j = v_w - (d_j / d_i)(v_i - v_w), d the distances to
-//!   the line: beta = 1 + d_j / d_i, capped at `MAX_NO_SLIP_FACTOR`. With beta = 1 (walls at
-//!   rest, the wall velocity on every row) the discrete no-slip plane sat 0.72 DL outside the
-//!   wall line: plane Poiseuille flow was 20 % off the parabola at h/DL = 20 and 10 % at 40;
-//!   with the extrapolation 0.96 % and 0.27 % (tests/viscous.rs; a cap of 10 gave 0.87 % at
-//!   h/DL = 20, 1.5 as Morris et al. 7.8 %).
+//!   mean where walls hold a stress (`WallModel::Extrapolated`, `ExtrapolatedShear`);
+//!   beta_ij is the no-slip factor of Morris, Fox & Zhu (1997), which makes j stand for the
+//!   velocity extrapolated linearly through the wall line, v_j = v_w - (d_j / d_i)(v_i - v_w),
+//!   d the distances to the line: beta = 1 + d_j / d_i, capped at `MAX_NO_SLIP_FACTOR`. With
+//!   beta = 1 (walls at rest, the wall velocity on every row) the discrete no-slip plane sits
+//!   outside the wall line, and plane Poiseuille flow misses the parabola; the extrapolation
+//!   puts the plane on the line (tests/viscous.rs). A higher cap gains little, and Morris et
+//!   al.'s cap of 1.5 leaves much of the error.
 //! - With a particle of a wall of Coulomb friction mu_w (`slip: Coulomb(friction: ..)`),
 //!   eta_ij is multiplied by the material particle's grip g_i in [0, 1]: 1 while it sticks,
 //!   the share of the no-slip traction that mu_w times the wall's normal force allows when
@@ -58,7 +57,7 @@
 //! ([`ViscousOperator::for_each_weight`], [`store_rows`]; positions and viscosities are
 //! fixed through the solve), then takes L(u^k) and every CG product from the stored rows: a
 //! sparse product, not a neighbour search with a kernel, a viscosity mean and a no-slip
-//! factor per pair (measured: docs/performance.md, "Current figures"). The rows cost 12
+//! factor per pair (docs/performance.md, "Current figures"). The rows cost 12
 //! bytes per pair of a material particle, 28 in the projected form (its e_ij).
 //!
 //! Backward Euler in the stress term, eta lagged from the stress stage (one Picard
@@ -77,7 +76,8 @@
 //! symmetric, and so is the neighbour relation |r_ij| < r_e) and D_ii = sum_j W_ij over all
 //! neighbours, boundary particles included (their W_ij only enters D_ii, so it need not be
 //! symmetric). Hence
-//!   x . A x = |x|^2 + (c / 2) sum_{i,j material} W_ij (x_i - x_j)^2 + c sum_i sum_{j boundary} W_ij x_i^2
+//!   x . A x = |x|^2 + (c / 2) sum_{i,j material} W_ij (x_i - x_j)^2
+//!             + c sum_i sum_{j boundary} W_ij x_i^2
 //!           >= |x|^2,
 //! and the eigenvalues of A lie in [1, 1 + 2 c max_i D_ii] (Gershgorin): the condition
 //! number grows like dt over the explicit viscous limit, not like the particle count. (Across
@@ -87,13 +87,12 @@
 //! Conjugate gradients, matrix-free, preconditioned by diag(A) = 1 + c D_ii (Jacobi), on both
 //! velocity components at once: in the Laplacian form they share A, each keeps its own
 //! alpha and beta; in the projected form they are one system, with one alpha and beta, and
-//! D_ii per component, sum_j K W_ij (e_x^2, e_y^2). The first
-//! guess is the explicit predictor's, a = a_e. Measured (tolerance 1e-6): behind a lifted
-//! gate with a free surface (eta = 1000 Pa s, dt 24 times the explicit limit) it takes 12.4
-//! iterations a step against 14.6 from u* = u^k, and Jacobi 12.4 against 12.9 without; in
-//! Poiseuille flow (constant D_ii) the guess costs 2-3 % more iterations and Jacobi changes
-//! nothing. CG stops when |r| <= tolerance |a_e| (both components together: one velocity
-//! scale) or after max_iterations.
+//! D_ii per component, sum_j K W_ij (e_x^2, e_y^2). The first guess is the explicit
+//! predictor's, a = a_e: behind a lifted gate with a free surface (eta = 1000 Pa s, dt 24
+//! times the explicit limit) it takes fewer iterations than a start from u* = u^k, and
+//! Jacobi slightly fewer still; in Poiseuille flow (constant D_ii) the guess costs slightly
+//! more iterations and Jacobi changes nothing. CG stops when |r| <= tolerance |a_e| (both
+//! components together: one velocity scale) or after max_iterations.
 //!
 //! Every dot product is summed per fixed chunk of `CHUNK` particles into a preallocated
 //! partials buffer and then over the chunks in order, so the solve is independent of the

@@ -18,8 +18,8 @@
 //!
 //! The stresses are taken at the sample's velocities and pressures (the end of the step) with
 //! the step's viscosities and neighbour grid, at positions moved by the corrector since.
-//! On the steady periodic chute they balance the layer's weight within 1 % (tau_b / sigma_b
-//! 1.4 % below tan theta: `tests/chute.rs`, the thin layer).
+//! On the steady periodic chute they balance the layer's weight, and tau_b / sigma_b is
+//! close to tan theta (`tests/chute.rs`, the thin layer).
 //! The thesis's dam-break pressures (figure 16) are the pressures at 1.5, 2 and 3 tau_c; its
 //! tactile sensor averages over 20 sensels across the flume.
 

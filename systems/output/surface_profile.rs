@@ -2,9 +2,9 @@
 //! times, the free-surface height h(x) in bins two DL wide across the domain: the highest
 //! material particle tagged free surface (n* < beta n0, physics.md eq. 14) in the bin, plus
 //! DL / 2, since the surface lies half a spacing above the top row's centres. A bin without
-//! free-surface material holds no height (NaN). Bins one DL wide were too narrow: the top row
-//! of a sheared, dilated layer left some without a surface particle, and they then showed
-//! the free surface under a layer lifted off the bed. The thesis's dam-break surfaces (figure 15)
+//! free-surface material holds no height (NaN). Bins one DL wide are too narrow: the top row
+//! of a sheared, dilated layer leaves some without a surface particle, and they then show the
+//! free surface under a layer lifted off the bed. The thesis's dam-break surfaces (figure 15)
 //! are these profiles at t = 0.08 .. 0.40 s.
 
 use super::{

@@ -11,7 +11,7 @@
 //! exact for a linear velocity field on the lattice, like eq. 8's form
 //! (D_m / n0) sum_j (u_j - u_i) . r_ij / |r_ij|^2 w_ij. The pressure force's power is then
 //! exactly the rate of an energy of the densities, so a column at rest conserves energy as
-//! with the summation; eq. 8's form does not, and a settled column gained kinetic energy.
+//! with the summation; eq. 8's form does not, and a settled column gains kinetic energy.
 //!
 //! Time integration: n_i <- n_i (1 - (div d)_i) + D_i dt, with d_j = r*_j - (r*_j of the
 //! previous step) each particle's displacement since the last evaluation (its minimum image
@@ -37,15 +37,15 @@
 //! hydrostatic field does not vanish where the support is cut by the surface and keeps
 //! moving density up to it (Antuono et al. 2012, CPC 183, cure that with renormalised
 //! gradients, at the cost of a second pass), and with the slope at n0 alone (s_ij = 1) it
-//! pulled the deep layers towards a steeper profile (1.6 % high at the floor instead of
-//! within 0.6 %). Both corrections are antisymmetric, so the diffusion conserves sum_i n_i.
-//! Without diffusion the density noise of a settled packing scatters layer pressures by up
-//! to 8 %.
+//! pulls the deep layers towards a steeper profile than the hydrostatic one
+//! (tests/hydrostatic.rs). Both corrections are antisymmetric, so the diffusion conserves
+//! sum_i n_i. Without diffusion the density noise of a settled packing scatters the layer
+//! pressures.
 //!
-//! The sums are taken once a pair (`NeighbourGrid::sum_over_pairs`): the compression term
-//! is symmetric in i and j (d_j - d_i and r_ij both change sign), w_ij too, and the
-//! diffusion term antisymmetric. Measured on `talus bench`: the pass 38 % cheaper than
-//! with a gather per particle.
+//! The sums are taken once a pair (`NeighbourGrid::sum_over_pairs`), with half the kernel
+//! evaluations of a gather per particle (docs/performance.md, "Where the time goes"): the
+//! compression term is symmetric in i and j (d_j - d_i and r_ij both change sign), w_ij too,
+//! and the diffusion term antisymmetric.
 //!
 //! A boundary particle none of whose candidates has moved since the last evaluation (nor
 //! itself), and none of which is material, has no pair term to give: its compression terms
@@ -57,8 +57,7 @@
 //!
 //! Free-surface number density: the same pass also sums n*_i = sum_j w_ij (eq. 11) of the
 //! material particles, which then only tags the free surface (eq. 14), so that no pass of
-//! `density.rs` of its own is needed (n0 elsewhere, as there). Measured on `talus bench`:
-//! the step 12 % faster.
+//! `density.rs` of its own is needed (n0 elsewhere, as there).
 
 use crate::grid::{NeighbourGrid, PairSumBuffer};
 use crate::parameters::{SimClock, SolverParameters};

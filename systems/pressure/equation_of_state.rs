@@ -8,9 +8,8 @@
 //! (`solver.density`, `continuity.rs`). With n*, p = 0 on the free surface (eq. 14), which
 //! the clamp already gives, since n* < beta n0 < n0 there. With the continuity density the
 //! surface is not zeroed: its particles are at n0 and carry the small pressure of their
-//! depth, and zeroing the two rows that eq. 14 tags on a lattice let them compress without
-//! resistance until the stored compression burst out (a column at rest blew up at
-//! t = 0.05 s).
+//! depth, and zeroing the two rows that eq. 14 tags on a lattice lets them compress without
+//! resistance until the stored compression bursts out and a column at rest blows up.
 //!
 //! Ghost particles take the pressure of their wall particle (physics.md, "Free surface and
 //! walls"), evaluated from that wall particle's density so that the pass needs no second

@@ -1,8 +1,8 @@
 //! Free-surface tagging (eq. 14): a material particle is on the free surface when
 //! n*_i < beta n0. Wall particles are never tagged: a wall particle's support is half
 //! boundary, so the rule would zero its pressure whenever fluid arrives thin and fast, and
-//! the wall would stop repelling it. It runs before the pressure, which is zero there (the design's stage list
-//! names it last; eq. 14 needs it first).
+//! the wall would stop repelling it. It runs before the pressure, which is zero there
+//! (eq. 14).
 
 use crate::parameters::SolverParameters;
 use crate::particles::{FreeSurface, Kind, Kinds, NumberDensities};

@@ -1,21 +1,22 @@
 //! Wall pressure extrapolated from the material (`WallModel::Extrapolated` and
-//! `ExtrapolatedShear`; physics.md, "Free
-//! surface and walls": a wall pressure equation; Adami, Hu & Adams 2012, J. Comput. Phys.
-//! 231, eq. 27), for every wall and ghost particle i with material neighbours j:
+//! `ExtrapolatedShear`; physics.md, "Free surface and walls": a wall pressure equation;
+//! Adami, Hu & Adams 2012, J. Comput. Phys. 231, eq. 27), for every wall and ghost particle
+//! i with material neighbours j:
 //!   p_i = max(0, [sum_j p_j w_ij + rho (g - a_i) . sum_j (r_i - r_j) w_ij] / sum_j w_ij),
 //! zero without material neighbours (found for a whole query by a running count of the
 //! material particles in cell order, `NeighbourGrid::count_flagged`, without its sum).
-//! Walls are at rest or move at a gate's constant speed, so a_i = 0. Runs after the equation of state, whose boundary pressures it replaces.
+//! Walls are at rest or move at a gate's constant speed, so a_i = 0. Runs after the
+//! equation of state, whose boundary pressures it replaces.
 //!
 //! Why: a boundary particle that integrates the continuity density (DualSPHysics' dynamic
-//! boundaries) keeps the compression of every impact and every passing front. Measured on
-//! the column collapse at t = 0.3 s: plate particles at 3.3 kPa under a front one particle
-//! thick (its weight is 60 Pa), which floated 2 DL above the wall row at p = 0 and slid on
-//! at 1.5 m/s. The extrapolated pressure is the load the bed carries, and with
-//! `walls_hold_stress` it is also the pressure of the bed's friction. The hydrostatic water
-//! column keeps the continuity walls: with these it moved at 1.2e-3 m/s after settling,
-//! above its 1e-3 sqrt(g H) bound (a pressure copied onto the walls is not derived from an
-//! energy of the densities: `equation_of_state.rs`).
+//! boundaries) keeps the compression of every impact and every passing front, so that under
+//! a front one particle thick its pressure can be many times the front's weight: the front
+//! floats above the wall row at p = 0 and slides on. The extrapolated pressure is the load
+//! the bed carries, and with `walls_hold_stress` it is also the pressure of the bed's
+//! friction. The hydrostatic water column keeps the continuity walls: with these it moves
+//! after settling faster than its bound of 1e-3 sqrt(g H) (tests/hydrostatic.rs; a pressure
+//! copied onto the walls is not derived from an energy of the densities:
+//! `equation_of_state.rs`).
 
 use crate::grid::NeighbourGrid;
 use crate::parameters::SolverParameters;

@@ -1,6 +1,6 @@
-//! The `StrainRate` and `Stress` stages: the stress slot. The scene's rheology chooses which system fills it; each
-//! rheology writes the effective viscosity eta of every particle into `Viscosities`, which
-//! the predictor turns into the stress divergence.
+//! The `StrainRate` and `Stress` stages: the stress slot. The scene's rheology chooses which
+//! system fills it; each rheology writes the effective viscosity eta of every particle into
+//! `Viscosities`, which the predictor turns into the stress divergence.
 //!
 //! A rheology is one file here, named after its model and paper: its parameters (the
 //! scene's `material.rheology` variant, with their defaults), their range checks, its

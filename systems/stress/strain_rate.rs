@@ -11,33 +11,31 @@
 //! Wall and ghost particles take part with the velocity extrapolated through the wall line,
 //! u_j - u_i = beta (u_w - u_i), as in the viscous operator (Morris et al. 1997;
 //! `systems/motion/viscous_solve.rs`), so a linear shear profile keeps its gradient up to
-//! the wall: with the wall velocity itself the first rows saw half the bed's shear rate, and
-//! eta = mu p / |eps| doubled there (measured on the periodic chute at H/DL = 10: the layer
-//! ran at 0.30 m/s against Bagnold's 0.41, mu 0.41 at the bed against tan theta = 0.456; with
-//! the extrapolation mu = 0.458-0.465 through the lower 80 %). Only material particles get a
-//! strain rate, unless walls hold a stress (`WallModel::Extrapolated`): then a boundary
-//! particle gets one too, from its neighbours' velocities as they are (the no-slip
+//! the wall: with the wall velocity itself the first rows see only part of the bed's shear
+//! rate, eta = mu p / |eps| rises there, and the layer on a slope runs slower than
+//! Bagnold's (tests/chute.rs checks the layer against Bagnold's profile). Only material
+//! particles get a strain rate, unless walls hold a stress (`WallModel::Extrapolated`): then
+//! a boundary particle gets one too, from its neighbours' velocities as they are (the no-slip
 //! extrapolation is the material's view of the wall). With `WallModel::ExtrapolatedShear`
 //! it gets instead the Shepard mean of its material neighbours' strain rates,
 //!   eps_w = sum_j eps_j w_wj / sum_j w_wj,
 //! as its pressure is the material's extrapolated (`systems/pressure/wall_pressure.rs`), so
 //! its viscosity mu(I) p_w / |eps_w| is the bed's at the shear the material has there. From
 //! its own velocities a ghost row deep in the wall sees a support mostly at rest and a
-//! fraction of the bed's shear, and its viscosity rises to the cap: measured on the periodic
-//! chute at 24.5 deg, H/DL = 10, the lower rows stayed nearly static under a top at
-//! 0.11 m/s (Bagnold: 0.41), where the Shepard mean gives 0.40 m/s. At a wall of Coulomb
-//! friction the
-//! extrapolated difference is scaled by the particle's grip on it (the last step's:
-//! `systems/boundaries/wall_friction.rs`), so a sliding particle sees the shear that the
-//! wall's limited traction sustains. The particles of a free-slip wall (`slip: FreeSlip`, grip 0) stand for a
-//! wall moving with the material particle, u_j - u_i = 0: they keep the support of C_i
-//! whole, and the wall shears nothing.
+//! fraction of the bed's shear, and its viscosity rises to the cap: the lower rows of a
+//! layer on a slope then stay nearly static, where with the Shepard mean the layer shears
+//! down to the bed as Bagnold's does (tests/chute.rs, the thin layer). At a wall of Coulomb
+//! friction the extrapolated difference is scaled by the particle's grip on it (the last
+//! step's: `systems/boundaries/wall_friction.rs`), so a sliding particle sees the shear
+//! that the wall's limited traction sustains. The particles of a free-slip wall
+//! (`slip: FreeSlip`, grip 0) stand for a wall moving with the material particle,
+//! u_j - u_i = 0: they keep the support of C_i whole, and the wall shears nothing.
 //!
-//! Both sums are taken once a pair (`NeighbourGrid::sum_over_pairs`): C_i's term is
-//! symmetric in i and j, and so is the shear term between material particles, (u_i - u_j)
-//! (x) r_ji = (u_j - u_i) (x) r_ij; with a boundary particle each side takes its own view
-//! of the velocity difference. Measured on `talus bench`: the step a quarter faster than
-//! with a gather per particle.
+//! Both sums are taken once a pair (`NeighbourGrid::sum_over_pairs`), with half the kernel
+//! evaluations of a gather per particle (docs/performance.md, "Where the time goes"): C_i's
+//! term is symmetric in i and j, and so is the shear term between material particles,
+//! (u_i - u_j) (x) r_ji = (u_j - u_i) (x) r_ij; with a boundary particle each side takes its
+//! own view of the velocity difference.
 //!
 //! A boundary particle none of whose candidates moves (nor itself) has a zero strain rate,
 //! and one without material candidates a zero Shepard mean: either is set so without its
@@ -45,8 +43,7 @@
 //! (`NeighbourGrid::count_flagged`); only the particles with a particle that needs a
 //! strain rate among their candidates evaluate their pairs, so the still parts of the walls
 //! cost a query each. This matters most where walls are most of the particles, as in the
-//! shipped column collapse (57 % of its particles in the walls; docs/performance.md, "Where
-//! the time goes").
+//! shipped column collapse (docs/performance.md, "Where the time goes").
 
 use crate::grid::{NeighbourGrid, PairSumBuffer};
 use crate::kernel::DIMENSIONS;
