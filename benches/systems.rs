@@ -1,4 +1,4 @@
-//! One benchmark per system of the step (issue 5), each law of the stress slot among them,
+//! One benchmark per system of the step, each law of the stress slot among them,
 //! and the whole step. Each system is built with `IntoSystem::into_system` and run alone on
 //! the world of `talus::bench::disordered_collapse`: a mu(I) column collapse (explicit
 //! stress term, continuity density, r_e = 4 DL) whose lattice was displaced by up to 0.2 DL

@@ -1,4 +1,4 @@
-//! The exact solutions the project checks itself against (physics.md, "Analytical solutions").
+//! The exact solutions the project checks itself against (docs/physics.md, "Analytical solutions").
 
 use crate::systems::stress::jop2006_mu_i::MuIRheology;
 

@@ -1,8 +1,8 @@
-//! Measurement tools (issue 5): a granular column collapse of about N particles in a
+//! Measurement tools: a granular column collapse of about N particles in a
 //! disordered state, the neighbour pairs it holds, and the per-system profile of its steps as
 //! a table (`talus bench`). The benchmarks under `benches/` start from the same world.
 //!
-//! The scene is the issue's target case: glass beads (mu(I), Jop et al. 2006) with the
+//! The scene is the engine's target case: glass beads (mu(I), Jop et al. 2006) with the
 //! explicit stress term, r_e = 4 DL, the continuity density and the Hamiltonian pressure
 //! force, collapsing from a column L x 2L (L = 0.1 m) against the left wall of an open tank
 //! 4L wide. Its lattice is disordered before timing: every material particle is displaced by

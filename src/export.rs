@@ -361,7 +361,7 @@ pub fn field_images(
 }
 
 /// The regimes' names with their thresholds on the friction factor mu = |tau| / p
-/// (physics.md, "mu(I) rheology"; `jop2006_mu_i::MuI::regime`).
+/// (docs/physics.md, "mu(I) rheology"; `jop2006_mu_i::MuI::regime`).
 fn regime_names(rheology: &Rheology) -> [String; 3] {
     match rheology {
         Rheology::MuI(mu_i) => [

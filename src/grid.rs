@@ -1,4 +1,4 @@
-//! Cell-linked neighbour grid, built by counting sort (physics.md; issue "The engine").
+//! Cell-linked neighbour grid, built by counting sort (docs/physics.md).
 //!
 //! The grid is built at the positions at which the support passes query it: at r^k for the
 //! strain rate and the predictor, and again at r* for the density, pressure and corrector
@@ -175,8 +175,7 @@ impl NeighbourGrid {
     /// [`Self::for_each_neighbour`], including those at |r_ij| >= r_e: for loops whose every
     /// term carries a kernel factor (zero from r_e on), so that the extra terms add exact
     /// zeros and the sums are bit for bit those over the neighbours. It skips the distance
-    /// test, a branch that mispredicts on about a third of the candidates: measured on the
-    /// bench, the number density 24 % faster.
+    /// test, a branch that mispredicts on about a third of the candidates (docs/performance.md).
     #[inline(always)]
     pub fn for_each_candidate(
         &self,

@@ -1,4 +1,4 @@
-//! The MPS weight function and the lattice constants n0 and lambda (physics.md, "Kernel and
+//! The MPS weight function and the lattice constants n0 and lambda (docs/physics.md, "Kernel and
 //! operators"; thesis eq. 7, 10, 11).
 
 /// Spatial dimension D_m of the operators.

@@ -51,7 +51,7 @@ pub struct SolverParameters {
 }
 
 impl SolverParameters {
-    /// Whether ghost particles copy the pressure of their wall particle (physics.md), rather
+    /// Whether ghost particles copy the pressure of their wall particle (docs/physics.md), rather
     /// than carry the pressure of their own number density, as every boundary particle does
     /// under the Hamiltonian force (see `systems/pressure/equation_of_state.rs`).
     pub fn ghosts_copy_walls(&self) -> bool {

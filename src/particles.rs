@@ -12,7 +12,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
 /// What a particle is: the flowing material, a wall particle on a boundary, or a ghost
-/// (dummy) particle behind a wall that fills the kernel support (physics.md, "Free surface
+/// (dummy) particle behind a wall that fills the kernel support (docs/physics.md, "Free surface
 /// and walls").
 #[repr(u8)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -26,7 +26,7 @@ pub enum Kind {
 }
 
 /// Flow regime of a granular particle from its friction factor mu = |tau| / p
-/// (physics.md, "mu(I) rheology").
+/// (docs/physics.md, "mu(I) rheology").
 #[repr(u8)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Regime {

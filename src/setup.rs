@@ -1,5 +1,5 @@
 //! Turns a scene into particles: material blocks filled on the lattice, and wall and ghost
-//! particles generated from the wall geometry (physics.md, "Free surface and walls").
+//! particles generated from the wall geometry (docs/physics.md, "Free surface and walls").
 //!
 //! Every particle sits on a cell centre ((i + 1/2) DL, (j + 1/2) DL). A lattice point on the
 //! solid side of a wall line is a wall particle if it lies within DL of the line, and a ghost

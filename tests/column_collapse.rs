@@ -1,4 +1,4 @@
-//! Granular columns collapsing onto a horizontal plate (physics.md, "The three thesis cases",
+//! Granular columns collapsing onto a horizontal plate (docs/physics.md, "The three thesis cases",
 //! 2 and 3): a coarse column of glass beads (mu(I), implicit viscous term), L_0 = 0.04 m long
 //! against a back wall, DL = 2.5 mm, released at t = 0 by removing its gate, as the 2D
 //! experiments of Lube et al. 2005 and Lajeunesse et al. 2005 (a = H_0 / L_0) and the mu(I)
@@ -160,7 +160,7 @@ fn lube_runout(a: f64) -> f64 {
     if a < 2.3 { 1.2 * a } else { 1.9 * a.powf(2.0 / 3.0) }
 }
 
-/// Deposit regimes (physics.md; Lajeunesse et al. 2004, Lube et al. 2005): below a = 0.7 a
+/// Deposit regimes (docs/physics.md; Lajeunesse et al. 2004, Lube et al. 2005): below a = 0.7 a
 /// flat top of the initial height remains (a truncated cone); at a = 2 the top falls (a
 /// cone). At 0.6 s, 6.6 tau_c = 6.6 sqrt(H_0 / g) of the a = 2 column: the columns of these
 /// experiments stop within about 3 tau_c (these, measured: at rest by 0.12 s and 0.30 s).

@@ -2,7 +2,7 @@
 //! no material particle out of the domain or through a wall (the blow-up guard stops the run
 //! and fails the test), kinetic energy bounded by the potential energy released since the
 //! start plus a margin, the compression of the density that feeds the equation of state
-//! under the weakly compressible bound of 1 % (physics.md), and each case ends in the state
+//! under the weakly compressible bound of 1 % (docs/physics.md), and each case ends in the state
 //! it must. An impact at speed u compresses a weakly compressible medium by about u / c0 (the
 //! water hammer), where a flow compresses by (u / c0)^2: the cases whose grains strike a
 //! wall take the c0 that keeps that under 1 %, not the default 10 U_max (docs/physics.md,

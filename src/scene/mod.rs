@@ -53,7 +53,7 @@ pub struct Scene {
     pub material: Material,
     /// Initial particle spacing DL (m).
     pub particle_spacing: f64,
-    /// Support radius over spacing, r_e / DL. Default: 4.0 (physics.md).
+    /// Support radius over spacing, r_e / DL. Default: 4.0 (docs/physics.md).
     #[serde(default = "defaults::support_ratio")]
     pub support_ratio: f64,
     /// Regions filled with material particles on the lattice.
@@ -356,7 +356,7 @@ impl Scene {
     /// Warnings for legal but suspect values, each naming its field: a material fewer than 5
     /// spacings deep, and a speed of sound `sound_speed` (m/s, as resolved) under 10 times the
     /// free-fall speed sqrt(2 |g| H) over the material's height H, which the weakly
-    /// compressible density bound of 1 % needs (physics.md).
+    /// compressible density bound of 1 % needs (docs/physics.md).
     pub fn suspect_values(&self, sound_speed: f64) -> Vec<String> {
         let mut warnings = Vec::new();
         let (lo, hi) = self.material_height_span();

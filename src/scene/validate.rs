@@ -206,64 +206,24 @@ impl Scene {
             SoundSpeed::Fixed(c) if finite_positive(c) => {}
             _ => return fail("solver.sound_speed", "must be > 0 m/s".into()),
         }
-        if let TimeStep::Fixed(dt) = s.time_step
-            && !finite_positive(dt)
-        {
-            return fail("solver.time_step", format!("must be > 0 s, got {dt}"));
-        }
-        if let NumberDensity::Continuity { diffusion } = s.density
-            && !(0.0..=1.0).contains(&diffusion)
-        {
-            return fail(
-                "solver.density.diffusion",
-                format!("delta must lie in [0, 1], got {diffusion}"),
-            );
-        }
+        let within = |path: &'static str| {
+            move |(field, message): (String, String)| match field.is_empty() {
+                true => (path.to_string(), message),
+                false => (format!("{path}.{field}"), message),
+            }
+        };
+        s.time_step.check().map_err(within("solver.time_step"))?;
+        s.density.check().map_err(within("solver.density"))?;
         if s.reorder_every == 0 {
             return fail("solver.reorder_every", "must be at least 1 step".into());
         }
         if let Some(settling) = &s.settling {
-            // Damping past end_time is harmless (the run ends), but an infinite phase is no
-            // phase.
-            if !(settling.duration.is_finite() && settling.duration >= 0.0) {
-                return fail(
-                    "solver.settling.duration",
-                    format!("must be finite and >= 0 s, got {}", settling.duration),
-                );
-            }
-            if !finite_positive(settling.damping_time) {
-                return fail(
-                    "solver.settling.damping_time",
-                    format!("must be > 0 s, got {}", settling.damping_time),
-                );
-            }
+            settling.check().map_err(within("solver.settling"))?;
         }
-        if let Some(c) = &s.collision
-            && !(c.distance_ratio > 0.0 && c.distance_ratio < 1.0 && (0.0..=1.0).contains(&c.restitution))
-        {
-            return fail(
-                "solver.collision",
-                "distance_ratio must lie in (0, 1) and restitution in [0, 1]".into(),
-            );
+        if let Some(collision) = &s.collision {
+            collision.check().map_err(within("solver.collision"))?;
         }
-        if let ViscousTerm::Implicit {
-            tolerance,
-            max_iterations,
-        } = s.viscous_term
-        {
-            if !(tolerance > 0.0 && tolerance < 1.0) {
-                return fail(
-                    "solver.viscous_term.tolerance",
-                    format!("must lie in (0, 1), got {tolerance}"),
-                );
-            }
-            if max_iterations == 0 {
-                return fail(
-                    "solver.viscous_term.max_iterations",
-                    "must be at least 1 iteration".into(),
-                );
-            }
-        }
+        s.viscous_term.check().map_err(within("solver.viscous_term"))?;
         if !finite_positive(self.end_time) {
             return fail("end_time", format!("must be > 0 s, got {}", self.end_time));
         }

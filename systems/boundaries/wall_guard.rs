@@ -1,4 +1,4 @@
-//! Stage 10: no material particle behind a wall line (physics.md, "Free surface and walls":
+//! Stage 10: no material particle behind a wall line (docs/physics.md, "Free surface and walls":
 //! particles must not cross walls). A material particle whose centre lies on the solid side
 //! of a fixed wall's polyline, less than DL from its nearest point q there (the setup's
 //! test of sides, vertices included: `boundaries::solid_nearest_point`), is put back on the line

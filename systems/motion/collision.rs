@@ -71,3 +71,17 @@ pub struct Collision {
     /// Coefficient of restitution e, in [0, 1].
     pub restitution: f64,
 }
+
+impl Collision {
+    /// Range checks: the offending field, relative to `solver.collision`, and why.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        let distance = self.distance_ratio > 0.0 && self.distance_ratio < 1.0;
+        match distance && (0.0..=1.0).contains(&self.restitution) {
+            true => Ok(()),
+            false => Err((
+                String::new(),
+                "distance_ratio must lie in (0, 1) and restitution in [0, 1]".into(),
+            )),
+        }
+    }
+}

@@ -1,5 +1,5 @@
 //! The `Predictor` and `Corrector` stages: the predictor and the corrector of the time
-//! splitting (physics.md, "Continuum and time splitting"), with the collision guard and the
+//! splitting (docs/physics.md, "Continuum and time splitting"), with the collision guard and the
 //! optional settling damping. Each motion system gathers an acceleration per material particle
 //! from the current state (so no particle sees a half-updated neighbour), then applies it.
 pub mod collision;
@@ -165,7 +165,7 @@ impl ViscosityMean {
     }
 }
 
-/// How the predictor integrates the stress divergence (physics.md, "Time step").
+/// How the predictor integrates the stress divergence (docs/physics.md, "Time step").
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum ViscousTerm {
@@ -185,6 +185,25 @@ pub enum ViscousTerm {
         #[serde(default = "default_max_iterations")]
         max_iterations: u32,
     },
+}
+
+impl ViscousTerm {
+    /// Range checks: the offending field, relative to `solver.viscous_term`, and why.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        if let ViscousTerm::Implicit {
+            tolerance,
+            max_iterations,
+        } = *self
+        {
+            if !(tolerance > 0.0 && tolerance < 1.0) {
+                return Err(("tolerance".into(), format!("must lie in (0, 1), got {tolerance}")));
+            }
+            if max_iterations == 0 {
+                return Err(("max_iterations".into(), "must be at least 1 iteration".into()));
+            }
+        }
+        Ok(())
+    }
 }
 
 fn default_tolerance() -> f64 {

@@ -46,3 +46,23 @@ pub struct Settling {
     /// Relaxation time of the velocity (s).
     pub damping_time: f64,
 }
+
+impl Settling {
+    /// Range checks: the offending field, relative to `solver.settling`, and why.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        // Damping past end_time is harmless (the run ends), but an infinite phase is no phase.
+        if !(self.duration.is_finite() && self.duration >= 0.0) {
+            return Err((
+                "duration".into(),
+                format!("must be finite and >= 0 s, got {}", self.duration),
+            ));
+        }
+        if !(self.damping_time.is_finite() && self.damping_time > 0.0) {
+            return Err((
+                "damping_time".into(),
+                format!("must be > 0 s, got {}", self.damping_time),
+            ));
+        }
+        Ok(())
+    }
+}

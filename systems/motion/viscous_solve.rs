@@ -1,4 +1,4 @@
-//! The viscous operator of the predictor, and its backward-Euler solve (physics.md, "Time
+//! The viscous operator of the predictor, and its backward-Euler solve (docs/physics.md, "Time
 //! step": a semi-implicit viscous predictor).
 //!
 //! Operator, in the form the scene's `solver.stress_divergence` names:

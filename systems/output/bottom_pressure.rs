@@ -1,7 +1,7 @@
 //! Bottom-pressure probes (scene `probes: [BottomPressure(...)]`): at each of a probe's times,
 //! the load on the plate as a force plate reads it, averaged over a window `width` wide (the
 //! windows tiled across the domain from its left edge):
-//! - the mean pressure p (physics.md, eq. 12) of the material particles in the first row
+//! - the mean pressure p (docs/physics.md, eq. 12) of the material particles in the first row
 //!   above the bed (0 <= y - bed < DL), and that of the plate's wall particles
 //!   (-DL <= y - bed < 0), whose pressure is what pushes the material off the plate. The two
 //!   differ where the material does not rest on the plate; and the first row's mean speed;

@@ -1,7 +1,7 @@
 //! Depth-profile probes (scene `probes: [DepthProfile(...)]`): at each sample time in a
 //! probe's window, material particles in its strip are binned by height above the bed, one
 //! bin per DL, and their velocity along x, speed, pressure, shear stress tau_xy = eta eps_xy
-//! (physics.md, eq. 18), friction factor mu and inertial number I are summed per bin. Means
+//! (docs/physics.md, eq. 18), friction factor mu and inertial number I are summed per bin. Means
 //! over all samples give the profile; the flow depth H is measured from the particles as the
 //! volume they fill over the strip's width. Non-finite values (I where p = 0) are left out
 //! of a bin's mean and counted.

@@ -78,7 +78,7 @@ pub enum ParticleField {
     Speed,
     /// Pressure p (Pa).
     Pressure,
-    /// Flow regime from the friction factor mu = |tau| / p (physics.md, "mu(I) rheology"):
+    /// Flow regime from the friction factor mu = |tau| / p (docs/physics.md, "mu(I) rheology"):
     /// quasi-static, dense or gaseous; mu(I) scenes only.
     Regime,
 }

@@ -18,8 +18,9 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 /// Largest n/n0 - 1 the guard lets pass: thirty times the weakly compressible bound of 1 %
-/// (physics.md). Hard granular cases at the default c0 reach 10-17 %; beyond 30 % the Tait
-/// pressure is 5.3 rho c0^2 / gamma, a particle jammed into a wall or a neighbour.
+/// (docs/physics.md), which hard granular cases at the default c0 exceed several times; beyond
+/// 30 % the Tait pressure is 5.3 rho c0^2 / gamma, a particle jammed into a wall or a
+/// neighbour.
 pub const MAX_COMPRESSION: f64 = 0.3;
 
 /// The domain's box widened by DL / 2, without its x sides when the domain is periodic in x.

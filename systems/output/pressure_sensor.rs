@@ -5,7 +5,7 @@
 //! The segment is sampled at points x_k: a point gauge (`from` = `to`) at that one point;
 //! otherwise at the midpoints of n = ceil(|to - from| / (DL / 2)) equal sub-segments. At each
 //! point the pressure is the Shepard-normalised kernel mean of the material particles'
-//! pressures (physics.md, eq. 12),
+//! pressures (docs/physics.md, eq. 12),
 //!
 //!   p(x_k) = sum_j w(|x_k - r_j|) p_j / sum_j w(|x_k - r_j|),
 //!

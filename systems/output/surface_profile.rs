@@ -1,6 +1,6 @@
 //! Free-surface profile probes (scene `probes: [SurfaceProfile(...)]`): at each of a probe's
 //! times, the free-surface height h(x) in bins two DL wide across the domain: the highest
-//! material particle tagged free surface (n* < beta n0, physics.md eq. 14) in the bin, plus
+//! material particle tagged free surface (n* < beta n0, docs/physics.md eq. 14) in the bin, plus
 //! DL / 2, since the surface lies half a spacing above the top row's centres. A bin without
 //! free-surface material holds no height (NaN). Bins one DL wide are too narrow: the top row
 //! of a sheared, dilated layer leaves some without a surface particle, and they then show the

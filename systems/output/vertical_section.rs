@@ -1,7 +1,7 @@
 //! Vertical-section probes (scene `probes: [VerticalSection(...)]`): at each of a probe's
 //! times, the material particles with |x - station| <= half_width are binned by height y,
 //! one bin per DL from the domain's bottom, and their speed |u|, pressure p, shear stress
-//! tau_xy = eta eps_xy and its norm |tau| = eta |eps| (physics.md, eq. 18-19), friction factor
+//! tau_xy = eta eps_xy and its norm |tau| = eta |eps| (docs/physics.md, eq. 18-19), friction factor
 //! mu and inertial number I are averaged per bin. Non-finite values (I where p = 0) are left
 //! out of a bin's mean and counted apart. The thesis's column-collapse profiles (figures 9 to
 //! 14) are these sections at x = +-0.01 .. +-0.04 m.

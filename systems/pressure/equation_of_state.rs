@@ -1,4 +1,4 @@
-//! Pressure from Tait's equation of state (physics.md corrects eq. 12):
+//! Pressure from Tait's equation of state (docs/physics.md corrects eq. 12):
 //!   p = (rho c0^2 / gamma) [ (n/n0)^gamma - 1 ],  clamped to p >= 0.
 //! Negative pressure is clamped, not modelled: a granular medium and a free-surface liquid
 //! at these scales carry no tension, and a tensile pressure drives the clumping
@@ -11,7 +11,7 @@
 //! depth, and zeroing the two rows that eq. 14 tags on a lattice lets them compress without
 //! resistance until the stored compression bursts out and a column at rest blows up.
 //!
-//! Ghost particles take the pressure of their wall particle (physics.md, "Free surface and
+//! Ghost particles take the pressure of their wall particle (docs/physics.md, "Free surface and
 //! walls"), evaluated from that wall particle's density so that the pass needs no second
 //! sweep. With the Hamiltonian pressure force every boundary particle takes the pressure of
 //! its own density instead: the walls' pressure is then part of the same potential energy

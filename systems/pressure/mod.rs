@@ -63,7 +63,7 @@ pub fn install(a: &mut Assembly, number_density: &NumberDensity, walls: WallMode
     }
 }
 
-/// How wall and ghost particles take part in pressure and stress (physics.md, "Free surface
+/// How wall and ghost particles take part in pressure and stress (docs/physics.md, "Free surface
 /// and walls").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -115,6 +115,19 @@ pub enum NumberDensity {
         #[serde(default = "default_diffusion")]
         diffusion: f64,
     },
+}
+
+impl NumberDensity {
+    /// Range checks: the offending field, relative to `solver.density`, and why.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        match *self {
+            NumberDensity::Continuity { diffusion } if !(0.0..=1.0).contains(&diffusion) => Err((
+                "diffusion".into(),
+                format!("delta must lie in [0, 1], got {diffusion}"),
+            )),
+            _ => Ok(()),
+        }
+    }
 }
 
 fn default_diffusion() -> f64 {

@@ -1,5 +1,5 @@
 //! Wall pressure extrapolated from the material (`WallModel::Extrapolated` and
-//! `ExtrapolatedShear`; physics.md, "Free surface and walls": a wall pressure equation;
+//! `ExtrapolatedShear`; docs/physics.md, "Free surface and walls": a wall pressure equation;
 //! Adami, Hu & Adams 2012, J. Comput. Phys. 231, eq. 27), for every wall and ghost particle
 //! i with material neighbours j:
 //!   p_i = max(0, [sum_j p_j w_ij + rho (g - a_i) . sum_j (r_i - r_j) w_ij] / sum_j w_ij),

@@ -1,6 +1,6 @@
 //! The partially regularised mu(I) rheology of Barker & Gray (2017, J. Fluid Mech. 828,
 //! "Partial regularisation of the incompressible mu(I)-rheology for granular flow";
-//! physics.md, "mu(I) rheology"). Jop's curve mu_J(I) = mu_s + (mu_2 - mu_s) / (I0 / I + 1)
+//! docs/physics.md, "mu(I) rheology"). Jop's curve mu_J(I) = mu_s + (mu_2 - mu_s) / (I0 / I + 1)
 //! makes the incompressible equations ill-posed wherever (Barker et al. 2015, JFM 779;
 //! Barker & Gray 2017 eq. 3.9)
 //!   C(I) = 4 nu^2 - 4 nu + mu^2 (1 - nu / 2)^2 > 0,   nu = I mu'(I) / mu(I),

@@ -1,5 +1,5 @@
 //! The mu(I) rheology of Jop, Forterre & Pouliquen (2006) with the maximum-viscosity
-//! regularisation of Chambon et al. (2011) in place of the reference's eq. 20 (physics.md,
+//! regularisation of Chambon et al. (2011) in place of the reference's eq. 20 (docs/physics.md,
 //! "mu(I) rheology"):
 //!   I = |eps| d / sqrt(p / rho_s),   mu(I) = mu_s + (mu_2 - mu_s) / (I0 / I + 1),
 //!   eta = min(mu(I) p / |eps|, eta_max),

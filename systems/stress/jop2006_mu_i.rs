@@ -1,5 +1,5 @@
 //! The mu(I) rheology of Jop, Forterre & Pouliquen (Nature 441, 2006), with the viscosity
-//! cap of the reference (physics.md, "mu(I) rheology"; thesis eq. 15-20):
+//! cap of the reference (docs/physics.md, "mu(I) rheology"; thesis eq. 15-20):
 //!   |eps| = sqrt(0.5 eps_ab eps_ab),   I = |eps| d / sqrt(p / rho_s),   rho_s = rho / phi,
 //!   mu(I) = mu_s + (mu_2 - mu_s) / (I0 / I + 1),
 //!   eta = eta_t                 where mu_s p / |eps| > eta_t (below yield, or at rest),
@@ -400,7 +400,7 @@ mod tests {
 
     #[test]
     fn steady_chute_inverts_to_i_theta() {
-        // physics.md: at 24.5 deg, tan theta = mu(I_theta) with I_theta = 0.10977.
+        // docs/physics.md: at 24.5 deg, tan theta = mu(I_theta) with I_theta = 0.10977.
         let r = glass_beads();
         let mu = r.friction(0.10977);
         assert!((mu - 24.5_f64.to_radians().tan()).abs() < 1e-4, "mu = {mu}");

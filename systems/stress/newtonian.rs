@@ -1,4 +1,4 @@
-//! Newtonian rheology: tau = eta eps with a constant eta (physics.md, "Continuum"), so that
+//! Newtonian rheology: tau = eta eps with a constant eta (docs/physics.md, "Continuum"), so that
 //! div tau = eta lap u for an incompressible flow.
 //!
 //! Every particle, walls included, takes eta, so that the no-slip shear reaches the flow.

@@ -1,7 +1,7 @@
 //! Bingham plastic with the regularisation of Papanastasiou (1987, J. Rheol. 31, "Flows of
 //! materials with yield"): tau = eta eps with
 //!   eta = eta_p + tau_y (1 - exp(-m |eps|)) / |eps|,   eta_p + tau_y m at |eps| = 0,
-//! |eps| = sqrt(0.5 eps_ab eps_ab) (physics.md, "mu(I) rheology"), so that
+//! |eps| = sqrt(0.5 eps_ab eps_ab) (docs/physics.md, "mu(I) rheology"), so that
 //! |tau| = eta_p |eps| + tau_y (1 - exp(-m |eps|)): Bingham's tau_y + eta_p |eps| wherever
 //! |eps| >> 1 / m, and a fluid of viscosity eta_p + tau_y m in the unyielded plug, where
 //! the exact law is rigid. Only material particles are evaluated: at a wall the viscous

@@ -1,4 +1,4 @@
-//! Stage 2: the strain-rate tensor (physics.md, "mu(I) rheology"):
+//! Stage 2: the strain-rate tensor (docs/physics.md, "mu(I) rheology"):
 //!   eps_ab = G_ab + G_ba,
 //! with the velocity gradient G from the MPS gradient (eq. 8) in its renormalised form
 //! (Randles & Libersky 1996):

@@ -1,4 +1,4 @@
-//! Time step (physics.md, "Time step"): the largest dt allowed by
+//! Time step (docs/physics.md, "Time step"): the largest dt allowed by
 //!   acoustic CFL     dt <= C DL / c0                 (eq. 13),
 //!   advection        dt <= C DL / u_max              (keeps a step's motion inside the grid skin),
 //!   viscous          dt <= C_v rho DL^2 / (K eta_max) (explicit stress term only: the
@@ -126,4 +126,16 @@ pub enum TimeStep {
     Adaptive,
     /// A fixed step (s); refused if it breaks a limit known before the run.
     Fixed(f64),
+}
+
+impl TimeStep {
+    /// Range checks: the offending field, relative to `solver.time_step`, and why.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        match *self {
+            TimeStep::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => {
+                Err((String::new(), format!("must be > 0 s, got {dt}")))
+            }
+            _ => Ok(()),
+        }
+    }
 }

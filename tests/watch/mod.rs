@@ -18,7 +18,7 @@ pub fn compression(sim: &Simulation) -> f64 {
         .fold(0.0, |worst, (n, _)| f64::max(worst, n / n0 - 1.0))
 }
 
-/// The bound (physics.md): n/n0 - 1 below 1 % for every material particle at every step,
+/// The bound (docs/physics.md): n/n0 - 1 below 1 % for every material particle at every step,
 /// `worst` being the largest `compression` a run saw.
 pub fn assert_weakly_compressible(name: &str, worst: f64) {
     assert!(

@@ -1,6 +1,6 @@
 //! Cases against analytic solutions: water at rest in a tank, p = rho g (H - y), and the mu(I)
 //! layer on a rough slope, periodic along it, against Bagnold's profile and eq. 21 of the
-//! thesis (physics.md, "Analytical solutions").
+//! thesis (docs/physics.md, "Analytical solutions").
 
 use crate::Scene;
 use crate::particles::{Kind, Kinds, Positions, Pressures, Velocities};
