@@ -1,4 +1,4 @@
-//! No allocation in the step loop (house rules; issue 5): after a warm-up that sizes every
+//! No allocation in the step loop: after a warm-up that sizes every
 //! scratch buffer, steps allocate nothing, counted by a global allocator that wraps the
 //! system's. Its own test binary, so that the counting allocator sees only these runs. The
 //! steps counted include reorder steps, a lifted gate's motion and its removal, probe
