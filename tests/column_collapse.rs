@@ -162,12 +162,12 @@ fn lube_runout(a: f64) -> f64 {
 
 /// Deposit regimes (docs/physics.md; Lajeunesse et al. 2004, Lube et al. 2005): below a = 0.7 a
 /// flat top of the initial height remains (a truncated cone); at a = 2 the top falls (a
-/// cone). At 0.6 s, 6.6 tau_c = 6.6 sqrt(H_0 / g) of the a = 2 column: the columns of these
-/// experiments stop within about 3 tau_c (these, measured: at rest by 0.12 s and 0.30 s).
+/// cone). At 0.4 s, 4.4 tau_c = 4.4 sqrt(H_0 / g) of the a = 2 column: the columns of these
+/// experiments stop within about 3 tau_c.
 #[test]
 fn deposits_follow_the_aspect_ratio_regimes() {
-    let (low, _) = run(&column(0.5, 0.6));
-    let (high, _) = run(&column(2.0, 0.6));
+    let (low, _) = run(&column(0.5, 0.4));
+    let (high, _) = run(&column(2.0, 0.4));
     println!(
         "a = 0.5: H_inf / H_0 = {:.3}, at rest at {:?} s; a = 2: {:.3}, at rest at {:?} s",
         low.final_height / low.initial_height,
@@ -191,7 +191,7 @@ fn deposits_follow_the_aspect_ratio_regimes() {
         high.initial_height
     );
     for (a, s) in [(0.5, low), (2.0, high)] {
-        assert!(s.stop_time.is_some(), "a = {a}: still flowing at 0.6 s");
+        assert!(s.stop_time.is_some(), "a = {a}: still flowing at 0.4 s");
         // The front where the deposit is 2 d deep: past L_0, and at most a surface bin
         // (2 DL) beyond the extreme particle's.
         let (deep, extreme) = (s.deep_fronts.unwrap().1, s.final_fronts.1);

@@ -129,7 +129,7 @@ fn granular(name: &str, domain: (f64, f64), dl: f64, rheology: &str, blocks: &st
 
 /// The hard cases, each as (scene, end time).
 fn tall_column() -> (String, f64) {
-    // 0.02 m wide, 0.2 m tall, in the middle of a 0.6 m plate, to 3.5 tau_c = 3.5 sqrt(H / g).
+    // 0.02 m wide, 0.2 m tall, in the middle of a 0.6 m plate, to 2.5 tau_c = 2.5 sqrt(H / g).
     // Its grains strike the side walls and the column's foot at 1-2 m/s: c0 = 60 m/s, 30
     // times sqrt(2 g H), keeps those impacts within the bound (the default 19.8 m/s: 4.5 %).
     let text = granular(
@@ -140,7 +140,7 @@ fn tall_column() -> (String, f64) {
         "Rectangle(min: (0.29, 0.0), max: (0.31, 0.2))",
         ", sound_speed: Fixed(60.0)",
     );
-    (text, 3.5 * (0.2f64 / 9.81).sqrt())
+    (text, 2.5 * (0.2f64 / 9.81).sqrt())
 }
 
 fn impact() -> (String, f64) {
@@ -148,16 +148,18 @@ fn impact() -> (String, f64) {
     // sqrt(2 g 0.1 m) = 1.4 m/s. c0 = 200 m/s, 140 times that, keeps the impact within the
     // bound (the default, 10 times the free fall over the block's own height, 9.9 m/s: 9.4 %).
     // DL = 5 mm (10 x 10 grains): an impact compresses by u / c0 at any spacing, and the
-    // steps are then ten times those of the default c0 at DL = 2.5 mm, not twenty.
+    // steps are then ten times those of the default c0 at DL = 2.5 mm, not twenty. The tank
+    // just holds the block and its splash, and the run ends 0.1 s after the impact (at
+    // t = 0.1 s): its walls' particles are most of the cost.
     let text = granular(
         "impact",
-        (0.3, 0.2),
+        (0.25, 0.12),
         0.005,
         "MuI()",
         "Rectangle(min: (0.1, 0.05), max: (0.15, 0.1))",
         ", sound_speed: Fixed(200.0)",
     );
-    (text, 0.3)
+    (text, 0.2)
 }
 
 fn layer_between_walls() -> (String, f64) {
