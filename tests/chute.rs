@@ -181,7 +181,7 @@ fn thin_layer_on_walls_of_the_materials_shear_reaches_bagnolds_profile() {
 /// 4 mm/s for eta_t = 500 Pa s, one percent of the 24.5 deg layer's surface speed.
 #[test]
 fn layer_at_19_degrees_stays_at_rest() {
-    let scene = chute(19.0, 10.0, 1.0, 3.0);
+    let scene = chute(19.0, 10.0, 1.0, 2.0);
     let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
     println!("worst speed after 1 s {worst:.2e} m/s; the eta_t creep {creep:.2e} m/s");
     assert!(worst < 1.5 * creep, "the layer moves at {worst:.2e} m/s");
