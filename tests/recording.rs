@@ -446,17 +446,16 @@ fn a_water_scene_records_the_six_base_fields() {
     std::fs::remove_file(&path).unwrap();
 }
 
-/// The Python snippets of the README's recording section, in order.
-fn readme_python_snippets() -> Vec<String> {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
-    readme
-        .split("```python\n")
+/// The Python snippets of docs/running.md, in order.
+fn python_snippets() -> Vec<String> {
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/running.md")).unwrap();
+    docs.split("```python\n")
         .skip(1)
         .map(|block| block.split("```").next().unwrap().to_owned())
         .collect()
 }
 
-/// Runs `script` with python3, which must have the README's packages.
+/// Runs `script` with python3, which must have the packages docs/running.md names.
 fn python(script: &str) -> String {
     let run = |args: &[&str]| {
         std::process::Command::new("python3")
@@ -473,15 +472,15 @@ fn python(script: &str) -> String {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
         output.status.success(),
-        "the README's Python fails:\n{script}\n{stderr}"
+        "the Python of docs/running.md fails:\n{script}\n{stderr}"
     );
     String::from_utf8(output.stdout).unwrap()
 }
 
 #[test]
 #[ignore = "needs python3 with mcap, mcap-protobuf-support and numpy (pip install ...): cargo test --release --test recording -- --ignored"]
-fn the_readmes_python_reads_water_and_mu_i_recordings() {
-    let snippets = readme_python_snippets();
+fn the_documented_python_reads_water_and_mu_i_recordings() {
+    let snippets = python_snippets();
     assert_eq!(snippets.len(), 2, "the reader and its mu(I) example");
     let (water, granular) = (temp_path("python-water"), temp_path("python-mu-i"));
     record_block(&water, WATER);
