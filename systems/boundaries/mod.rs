@@ -28,6 +28,9 @@ pub struct BoundarySettings {
 /// put back what they put back) the removal of departed material.
 pub fn install(a: &mut Assembly, settings: BoundarySettings) {
     let (world, step, n) = (&mut *a.world, &mut *a.schedule, a.particles);
+    if !settings.gates.is_empty() || settings.outlet.is_some() || settings.remove_departed {
+        world.insert_resource(RemovalScratch::new(n));
+    }
     if !settings.gates.is_empty() {
         let members = std::mem::take(&mut a.initial.gate_members);
         let positions = &world.resource::<Positions>().0;
@@ -52,11 +55,9 @@ pub fn install(a: &mut Assembly, settings: BoundarySettings) {
         ColumnRegistry::insert(world, GateMembers(members));
         step.add(Stage::Boundaries, "move gates", gates::move_gates);
         step.add(Stage::Boundaries, "remove open gates", gates::remove_open_gates);
-        world.insert_resource(RemovalScratch::new(n));
     }
     if let Some(x) = settings.outlet {
         world.insert_resource(outlet::Outlet(x));
-        world.insert_resource(RemovalScratch::new(n));
         step.add(Stage::Boundaries, "outlet", outlet::remove_outflow);
     }
     if a.params.period_x.is_some() {
@@ -67,7 +68,6 @@ pub fn install(a: &mut Assembly, settings: BoundarySettings) {
         step.add(Stage::Boundaries, "wall guard", wall_guard::guard_walls);
     }
     if settings.remove_departed {
-        world.insert_resource(RemovalScratch::new(n));
         StateRegistry::insert(world, departures::Departures::default());
         step.add(
             Stage::Boundaries,

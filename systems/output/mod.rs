@@ -96,13 +96,9 @@ pub fn default_every() -> f64 {
 const MAX_PROBE_SAMPLES: f64 = 1e6;
 
 impl ProbeBounds {
-    pub fn inside_x(&self, x: f64) -> bool {
-        x.is_finite() && x >= self.min.0 && x <= self.max.0
-    }
-
-    /// `value` of `field` inside the domain along x.
+    /// The x of `field` inside the domain.
     pub fn check_x(&self, field: &str, x: f64) -> Result<(), (String, String)> {
-        match self.inside_x(x) {
+        match x.is_finite() && x >= self.min.0 && x <= self.max.0 {
             true => Ok(()),
             false => Err((field.into(), format!("must lie inside the domain, got {x}"))),
         }
