@@ -197,7 +197,11 @@ impl Simulation {
             return Err("interrupted".into());
         }
         let start = self.time();
-        self.step.schedule.run(&mut self.world);
+        // The step runs on a worker of the thread pool: the passes' parallel loops then split
+        // their work within the pool, where from an outside thread each of a step's twenty
+        // loops would hand its work over and wait for it (a futex round trip each).
+        let (schedule, world) = (&mut self.step.schedule, &mut self.world);
+        rayon::scope(|_| schedule.run(world));
         // A `resource_scope` (the reorders' columns) sends a removal message that, uncleared,
         // queues up for ever: the queue grew (and allocated) at every doubling.
         self.world.clear_trackers();
