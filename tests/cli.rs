@@ -217,7 +217,7 @@ fn bench_prints_every_system_with_its_pair_rate_and_shares_that_add_up() {
 /// end_time, so probe times past the cut still validate, and resume goes on from there.
 #[test]
 fn a_run_cut_short_by_until_writes_the_declared_scene_and_resumes_further() {
-    let out = scratch("until");
+    let out = scratch("until_resume");
     let out_arg = out.to_str().unwrap();
     let first = talus(&[
         "run",
