@@ -70,7 +70,8 @@ pub fn install(a: &mut Assembly, number_density: &NumberDensity, walls: WallMode
 pub enum WallModel {
     /// Boundary particles carry the pressure of their own density (the continuity density
     /// where the scene integrates it, as DualSPHysics' dynamic boundaries), and at a wall
-    /// the viscous term uses the material particle's own viscosity.
+    /// the viscous term uses the material particle's own viscosity. For material at rest or
+    /// in steady flow along walls: a wall keeps the compression of an impact.
     #[default]
     Continuity,
     /// Boundary particles carry the material's pressure extrapolated to them with its
