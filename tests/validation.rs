@@ -7,12 +7,14 @@ use std::sync::OnceLock;
 use talus::validation::{self, Options, Run, Tier, report};
 
 /// Bands the quick tier does not meet (case, metric), each with its value when listed:
-/// the granular fronts run on as a layer one particle thick, and the coarse water column has
-/// not come to rest.
+/// the granular fronts run on, the coarse column's spacing is 3.75 grains (its deposit's
+/// depth by volume comes in steps of 1.9 d, so a front one particle deep is short of 2 d),
+/// and the coarse water column has not come to rest.
 const NOT_MET: &[(&str, &str)] = &[
-    // +4.47 %.
+    // +4.47 % and -22.5 %.
     ("staron_a0.5", "profile RMS / H_inf"),
-    // +43.2 % and +13.6 %.
+    ("staron_a0.5", "runout where 2 d deep"),
+    // +30.5 % and +13.6 %.
     ("gerris_a2", "runout where 1 d deep"),
     ("gerris_a2", "runout where 2 d deep"),
     // 0.0055.

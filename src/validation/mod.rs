@@ -68,6 +68,15 @@ impl Metric {
         }
     }
 
+    /// A value (not a fraction) of magnitude at most `band`, expected not to grow with
+    /// resolution.
+    pub fn at_most(name: impl Into<String>, value: f64, band: f64) -> Metric {
+        Metric {
+            percent: false,
+            ..Metric::relative(name, value, band)
+        }
+    }
+
     /// A value with no criterion.
     pub fn reported(name: impl Into<String>, value: f64, percent: bool) -> Metric {
         Metric {

@@ -176,13 +176,7 @@ fn bagnold(context: &Context, sim: &Simulation) -> Result<Measured, String> {
             Metric::relative(format!("velocity L2{at}"), errors.velocity_l2, 0.05),
             Metric::relative(format!("p, worst{at}"), errors.pressure_max, 0.05),
             Metric::relative(format!("tau, worst{at}"), errors.shear_stress_max, 0.05),
-            Metric {
-                name: format!("|mu - tan theta|, worst{at}"),
-                value: errors.friction_max,
-                band: Band::AtMost(0.03),
-                percent: false,
-                converges: true,
-            },
+            Metric::at_most(format!("|mu - tan theta|, worst{at}"), errors.friction_max, 0.03),
         ]);
     }
     Ok(Measured { metrics, curves })

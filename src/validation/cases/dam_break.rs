@@ -23,6 +23,8 @@ const FIRST_WINDOW: f64 = 2.0;
 const COMPARED_FROM: f64 = 2.5;
 const FIRST_IMPACT_UNTIL: f64 = 3.5;
 const FRONT_UNTIL: f64 = 2.0;
+/// The run-up's end: the gap to the right wall is averaged over COMPARED_FROM <= t* <= this.
+const GAP_UNTIL: f64 = 7.0;
 
 pub const TRIXI: Case = Case {
     name: "dam_break_trixi",
@@ -115,8 +117,21 @@ fn trixi(context: &Context, sim: &Simulation) -> Result<Measured, String> {
             points: front.iter().map(|&(t, x)| (t, x / H)).collect(),
         }],
     };
+    let sensors = sim.probes::<PressureSensor>();
+    // The sensors lie on the right wall's line.
+    if let Some(wall) = sensors.first().map(|s| s.from.x) {
+        let gaps: Vec<f64> = (front.iter())
+            .filter(|&&(t, _)| (COMPARED_FROM..=GAP_UNTIL).contains(&t))
+            .map(|&(_, x)| (wall - x) / dl)
+            .collect();
+        measured.metrics.push(Metric::at_most(
+            "gap of the water to the right wall's line after the impact, mean / DL",
+            gaps.iter().sum::<f64>() / gaps.len().max(1) as f64,
+            0.75,
+        ));
+    }
     for name in SENSORS {
-        let sensor = (sim.probes::<PressureSensor>().iter())
+        let sensor = (sensors.iter())
             .find(|s| s.name == name)
             .ok_or_else(|| format!("the scene has no PressureSensor {name:?}"))?;
         let run: Vec<(f64, f64)> = (sensor.rows.iter())
