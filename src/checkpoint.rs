@@ -23,7 +23,7 @@ use std::io::Write as _;
 use std::path::Path;
 
 /// Raised whenever what a checkpoint holds changes; a checkpoint of another format is refused.
-pub const FORMAT_VERSION: u32 = 8;
+pub const FORMAT_VERSION: u32 = 9;
 const MAGIC: &[u8; 8] = b"TALUSCKP";
 /// Magic, format version and CRC.
 const HEADER_LEN: usize = MAGIC.len() + 8;

@@ -7,10 +7,15 @@
 //! - the kinetic energy E_k = sum m |u|^2 / 2 and the potential energy E_p = -sum m g . r of
 //!   the material, m = rho DL^2 the mass per metre of depth of a particle (J/m);
 //!
-//! and the free surface of the latest row (as `surface_profile`), which after the run is the
-//! final deposit. The runout (L_inf - L_0) / L_0 (Lube et al. 2005), the final height and the
-//! time the flow stops are computed from the rows after the run, and, with
-//! `front_depth`, the fronts where the final deposit is at least that deep.
+//! and the free surface of the latest row (as `surface_profile`) and its depth by volume,
+//! which after the run are the final deposit's. The runout (L_inf - L_0) / L_0 (Lube et al.
+//! 2005), the final height and the time the flow stops are computed from the rows after the
+//! run, and, with `front_depth`, the fronts where the final deposit is at least that deep.
+//!
+//! A bin's depth by volume is its material particles, DL^2 each, spread over the bin's width:
+//! the depth of a continuum of the same mass, as a continuum model's is (a VOF solver's
+//! cells more than half full). The surface, the top particle plus DL / 2, counts a bin that
+//! holds one particle strayed from the deposit as a whole spacing deep.
 //!
 
 use super::surface_profile::{SURFACE_BIN, surface_bins, surface_heights};
@@ -52,8 +57,8 @@ pub struct RunoutSpec {
     #[serde(default = "default_stop_fraction")]
     pub stop_fraction: f64,
     /// Depth (m) of the final deposit at its measured fronts: the summary also gives the
-    /// fronts where the deposit is at least this deep (the outer edges of the outermost
-    /// surface bins, 2 DL wide, that deep), a runout that converges with the particle
+    /// fronts where the deposit's depth by volume is at least this (the outer edges of the
+    /// outermost bins, 2 DL wide, that deep), a runout that converges with the particle
     /// spacing where the extreme particle's does not. Two grain diameters is a natural
     /// choice. Default: none.
     #[serde(default)]
@@ -123,6 +128,8 @@ pub struct Runout {
     pub rows: Vec<RunoutRow>,
     /// Free-surface heights (m) of the latest row, in bins `bin` m wide from `left`.
     pub surface: Vec<f64>,
+    /// Depths by volume (m) of the latest row, in the same bins.
+    pub depths: Vec<f64>,
     pub left: f64,
     pub bin: f64,
     next: f64,
@@ -141,25 +148,26 @@ impl Runout {
             // The samples, the initial state and the last step's.
             rows: Vec::with_capacity((end_time / spec.every).ceil() as usize + 3),
             surface: vec![f64::NAN; surface_bins(params)],
+            depths: vec![0.0; surface_bins(params)],
             left: params.domain_min.x,
             bin: SURFACE_BIN * params.lattice.dl,
             next: 0.0,
         }
     }
 
-    /// The latest fronts where the deposit is at least `depth` deep (m): distances from the
-    /// origin to the outer edges of the outermost bins that deep (left, right); 0 on a side
-    /// the deposit does not reach that deep.
+    /// The latest fronts where the deposit's depth by volume is at least `depth` (m):
+    /// distances from the origin to the outer edges of the outermost bins that deep (left,
+    /// right); 0 on a side the deposit does not reach that deep.
     pub fn fronts_deeper_than(&self, depth: f64) -> (f64, f64) {
-        let deep = |h: &f64| *h - self.bed >= depth;
+        let deep = |h: &f64| *h >= depth;
         let edge = |bins: usize| self.left + bins as f64 * self.bin;
         let left = self
-            .surface
+            .depths
             .iter()
             .position(deep)
             .map_or(0.0, |b| self.origin - edge(b));
         let right = self
-            .surface
+            .depths
             .iter()
             .rposition(deep)
             .map_or(0.0, |b| edge(b + 1) - self.origin);
@@ -206,6 +214,13 @@ pub fn sample_runouts(
         }
         let left = probe.left;
         surface_heights(&kinds, &positions, &free_surface, left, dl, &mut probe.surface);
+        probe.depths.fill(0.0);
+        for i in material(&kinds) {
+            let bin = ((positions[i].x - left) / probe.bin).floor();
+            if bin >= 0.0 && bin < probe.depths.len() as f64 {
+                probe.depths[bin as usize] += dl * dl / probe.bin;
+            }
+        }
         while probe.next <= clock.time + tolerance {
             probe.next += probe.every;
         }
@@ -401,11 +416,11 @@ fn write_runout(scene_name: &str, probe: &Runout, dir: &Path) -> Result<Vec<Path
         .map(|(b, &h)| (x(b), h))
         .collect();
     let mut deposit = format!(
-        "# final deposit of {} at t = {:.4} s: h = highest free-surface material particle + DL / 2 in bins 2 DL = {} m wide\nx_m,h_m\n",
+        "# final deposit of {} at t = {:.4} s in bins 2 DL = {} m wide: h = highest free-surface material particle + DL / 2, depth = the bin's particles, DL^2 each, over its width\nx_m,h_m,depth_m\n",
         scene_name, summary.end_time, probe.bin
     );
-    for (at, h) in &points {
-        let _ = writeln!(deposit, "{at:.6},{h:.6}");
+    for (b, h) in probe.surface.iter().enumerate().filter(|(_, h)| h.is_finite()) {
+        let _ = writeln!(deposit, "{:.6},{h:.6},{:.6}", x(b), probe.depths[b]);
     }
     let panels = [LinePanel {
         horizontal: "x (m)",

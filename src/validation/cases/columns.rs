@@ -7,14 +7,13 @@
 //! (x_f - L0) / L0 to the front where the deposit is 1 d and 2 d deep (the outer edge of the
 //! outermost bin that deep).
 //!
-//! The run's depth at the fronts is its volume per bin: the material's particles in the bin,
-//! DL^2 each, spread over its width, the depth of a continuum of the same mass, as a
-//! continuum reference's is (Gerris's: the top of its cells more than half full).
-//! The surface's envelope, the top particle of a bin plus DL / 2, counts a bin that holds one
-//! particle strayed from the deposit as a full layer deep, so its fronts are reported beside.
+//! The run's depth at the fronts is the probe's depth by volume, the depth of a continuum of
+//! the same mass, as a continuum reference's is (Gerris's: the top of its cells more than
+//! half full; `systems/output/runout.rs`). The surface's envelope, the top particle of a bin
+//! plus DL / 2, counts a bin that holds one particle strayed from the deposit as a full layer
+//! deep: its fronts are reported beside.
 
 use crate::Scene;
-use crate::particles::{Kind, Kinds, Positions};
 use crate::scene::{Block, Rheology};
 use crate::simulation::Simulation;
 use crate::systems::output::runout::Runout;
@@ -101,23 +100,13 @@ pub fn final_surface(sim: &Simulation) -> Result<Profile, String> {
     Ok(Profile::from_surface_bins(probe.left, probe.bin, &heights))
 }
 
-/// The run's final deposit depth by volume (m) in the Runout probe's surface bins: each
-/// bin's material particles, DL^2 each, over the bin's width.
-fn deposit_depths(sim: &Simulation, dl: f64) -> Result<Profile, String> {
+/// The run's final deposit depth by volume (m), from its Runout probe.
+fn deposit_depths(sim: &Simulation) -> Result<Profile, String> {
     let probe = sim
         .probes::<Runout>()
         .first()
         .ok_or("the scene has no Runout probe")?;
-    let kinds = sim.column::<Kinds>().ok_or("no kinds")?;
-    let positions = sim.column::<Positions>().ok_or("no positions")?;
-    let mut depths = vec![0.0; probe.surface.len()];
-    for i in (0..kinds.len()).filter(|&i| kinds[i] == Kind::Material) {
-        let bin = ((positions[i].x - probe.left) / probe.bin).floor();
-        if bin >= 0.0 && (bin as usize) < depths.len() {
-            depths[bin as usize] += dl * dl / probe.bin;
-        }
-    }
-    Ok(Profile::from_surface_bins(probe.left, probe.bin, &depths))
+    Ok(Profile::from_surface_bins(probe.left, probe.bin, &probe.depths))
 }
 
 fn grain_diameter(scene: &Scene) -> Result<f64, String> {
@@ -148,7 +137,7 @@ fn measure(context: &Context, sim: &Simulation) -> Result<Measured, String> {
             PROFILE_BAND,
         ),
     ];
-    let deposit = deposit_depths(sim, context.scene.particle_spacing)?.scaled(1.0 / l0, 1.0 / l0);
+    let deposit = deposit_depths(sim)?.scaled(1.0 / l0, 1.0 / l0);
     for (k, depth) in [(1, d), (2, 2.0 * d)] {
         let r = reference.front(depth) - 1.0;
         metrics.push(Metric::relative(
