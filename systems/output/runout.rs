@@ -194,11 +194,16 @@ pub fn sample_runouts(
         }
         let (mut lo, mut hi, mut top) = (f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
         let (mut kinetic, mut potential) = (0.0, 0.0);
+        probe.depths.fill(0.0);
         for i in material(&kinds) {
             let r = positions[i];
             (lo, hi, top) = (lo.min(r.x), hi.max(r.x), top.max(r.y));
             kinetic += 0.5 * mass * velocities[i].length_squared();
             potential -= mass * params.gravity.dot(r);
+            let bin = ((r.x - probe.left) / probe.bin).floor();
+            if bin >= 0.0 && bin < probe.depths.len() as f64 {
+                probe.depths[bin as usize] += dl * dl / probe.bin;
+            }
         }
         let row = RunoutRow {
             time: clock.time,
@@ -214,13 +219,6 @@ pub fn sample_runouts(
         }
         let left = probe.left;
         surface_heights(&kinds, &positions, &free_surface, left, dl, &mut probe.surface);
-        probe.depths.fill(0.0);
-        for i in material(&kinds) {
-            let bin = ((positions[i].x - left) / probe.bin).floor();
-            if bin >= 0.0 && bin < probe.depths.len() as f64 {
-                probe.depths[bin as usize] += dl * dl / probe.bin;
-            }
-        }
         while probe.next <= clock.time + tolerance {
             probe.next += probe.every;
         }
