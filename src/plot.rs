@@ -14,8 +14,43 @@ pub use particles::{
     Colours, ParticleLayout, ParticlePlot, particle_layout, render_particles, render_particles_rgb,
 };
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::path::Path;
 use std::sync::Once;
+
+/// A drawing area over an RGB buffer.
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Draws with `draw` onto a canvas of `size` pixels: its RGB bytes, row by row from the top.
+fn draw_rgb(size: (u32, u32), draw: impl FnOnce(&Area) -> Result<(), String>) -> Result<Vec<u8>, String> {
+    let mut rgb = vec![0; 3 * size.0 as usize * size.1 as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(rgb)
+}
+
+/// As [`draw_rgb`], written to `path` as an 8-bit RGB PNG. The `png` crate encodes it:
+/// plotters' own encoder would build the `image` crate, with its JPEG and BMP codecs, for
+/// this one format.
+fn draw_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&Area) -> Result<(), String>,
+) -> Result<(), String> {
+    let fail = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
+    let rgb = draw_rgb(size, draw).map_err(|e| fail(&e))?;
+    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(|e| fail(&e))?;
+    writer.write_image_data(&rgb).map_err(|e| fail(&e))?;
+    writer.finish().map_err(|e| fail(&e))
+}
 
 fn register_font() {
     static FONT: Once = Once::new();

@@ -1,7 +1,7 @@
 //! Line charts: profile panels sharing a vertical axis (simulated points as markers, exact
 //! curves as lines), panels of line series, and a log-log plot of error against wall time.
 
-use super::{finite_range, register_font};
+use super::{Area, draw_png, finite_range, register_font};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -29,18 +29,16 @@ fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
-/// A white canvas at `path`, `panels` panels of `panel_width` pixels wide, with `title`.
-fn canvas<'a>(
-    path: &'a Path,
-    panels: usize,
-    panel_width: u32,
-    title: &str,
-) -> Result<DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>, String> {
+/// `root` filled white, with `title` above: the area below it.
+fn canvas<'a>(root: &Area<'a>, path: &Path, title: &str) -> Result<Area<'a>, String> {
     register_font();
-    let width = panel_width * panels.max(1) as u32;
-    let root = BitMapBackend::new(path, (width, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(path, &e))?;
     root.titled(title, ("sans-serif", 18)).map_err(|e| fail(path, &e))
+}
+
+/// The size of `panels` panels side by side, each `panel_width` pixels wide.
+fn panels_size(panels: usize, panel_width: u32) -> (u32, u32) {
+    (panel_width * panels.max(1) as u32, 420)
 }
 
 fn fail(path: &Path, e: &dyn std::fmt::Display) -> String {
@@ -67,7 +65,19 @@ fn legend<'a, 'b: 'a>(
 
 /// Draws `panels` into a PNG at `path` with `title` above and `vertical` as the y label.
 pub fn profile_panels(path: &Path, title: &str, vertical: &str, panels: &[Panel]) -> Result<(), String> {
-    let root = canvas(path, panels.len(), 300, title)?;
+    draw_png(path, panels_size(panels.len(), 300), |root| {
+        draw_profile_panels(root, path, title, vertical, panels)
+    })
+}
+
+fn draw_profile_panels(
+    root: &Area,
+    path: &Path,
+    title: &str,
+    vertical: &str,
+    panels: &[Panel],
+) -> Result<(), String> {
+    let root = canvas(root, path, title)?;
     let fail = |e: &dyn std::fmt::Display| fail(path, e);
     let heights = range(
         panels
@@ -118,7 +128,7 @@ pub fn profile_panels(path: &Path, title: &str, vertical: &str, panels: &[Panel]
         }
         legend(&mut chart, SeriesLabelPosition::UpperLeft, path)?;
     }
-    root.present().map_err(|e| fail(&e))
+    Ok(())
 }
 
 /// One curve of a line plot.
@@ -138,7 +148,13 @@ pub struct LinePanel<'a> {
 /// Draws `panels` side by side into a PNG at `path` with `title` above: each series a line
 /// in its own colour, named in the panel's legend.
 pub fn line_panels(path: &Path, title: &str, panels: &[LinePanel]) -> Result<(), String> {
-    let root = canvas(path, panels.len(), 420, title)?;
+    draw_png(path, panels_size(panels.len(), 420), |root| {
+        draw_line_panels(root, path, title, panels)
+    })
+}
+
+fn draw_line_panels(root: &Area, path: &Path, title: &str, panels: &[LinePanel]) -> Result<(), String> {
+    let root = canvas(root, path, title)?;
     let fail = |e: &dyn std::fmt::Display| fail(path, e);
     let finite = |&&(x, y): &&(f64, f64)| x.is_finite() && y.is_finite();
     for (area, panel) in root.split_evenly((1, panels.len().max(1))).iter().zip(panels) {
@@ -172,7 +188,7 @@ pub fn line_panels(path: &Path, title: &str, panels: &[LinePanel]) -> Result<(),
             legend(&mut chart, SeriesLabelPosition::UpperRight, path)?;
         }
     }
-    root.present().map_err(|e| fail(&e))
+    Ok(())
 }
 
 /// Draws a log-log plot of error against wall time into a PNG at `path`: one labelled marker
@@ -183,9 +199,20 @@ pub fn error_against_time(
     error: &str,
     runs: &[(f64, f64, String)],
 ) -> Result<(), String> {
+    draw_png(path, (720, 480), |root| {
+        draw_error_against_time(root, path, title, error, runs)
+    })
+}
+
+fn draw_error_against_time(
+    root: &Area,
+    path: &Path,
+    title: &str,
+    error: &str,
+    runs: &[(f64, f64, String)],
+) -> Result<(), String> {
     register_font();
-    let root = BitMapBackend::new(path, (720, 480)).into_drawing_area();
-    let fail = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
+    let fail = |e: &dyn std::fmt::Display| fail(path, e);
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let positive = |v: f64| v.is_finite() && v > 0.0;
     let shown: Vec<&(f64, f64, String)> = runs
@@ -203,7 +230,7 @@ pub fn error_against_time(
     };
     let times = span(&mut shown.iter().map(|r| r.0));
     let errors = span(&mut shown.iter().map(|r| r.1));
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
@@ -242,14 +269,14 @@ pub fn error_against_time(
                 (HPos::Left, 6)
             };
             let style = ("sans-serif", 12)
-                .into_text_style(&root)
+                .into_text_style(root)
                 .pos(Pos::new(anchor, VPos::Top));
             EmptyElement::at((r.0, r.1))
                 + Circle::new((0, 0), 4, BLUE.filled())
                 + Text::new(r.2.clone(), (dx, -14), style)
         }))
         .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))
+    Ok(())
 }
 
 /// Ticks for a log axis: 1, 2 and 5 times the powers of ten within `range`, or every digit

@@ -1,7 +1,7 @@
 //! Particle field images: particles as discs coloured by a field at equal scales on both
 //! axes, with a viridis colour bar or a legend of categories, to a PNG or into memory.
 
-use super::{finite_range, register_font};
+use super::{Area, draw_png, draw_rgb, finite_range, register_font};
 use glam::DVec2;
 use plotters::prelude::*;
 use std::path::Path;
@@ -183,10 +183,10 @@ pub fn render_particles(
     values: &[f64],
     plot: &ParticlePlot,
 ) -> Result<(), String> {
-    let fail = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
-    let layout = particle_layout(points, plot).map_err(|e| fail(&e))?;
-    let root = BitMapBackend::new(path, (layout.width, layout.height)).into_drawing_area();
-    draw_particles(&root, &layout, points, values, plot).map_err(|e| fail(&e))
+    let layout = particle_layout(points, plot).map_err(|e| format!("cannot draw {}: {e}", path.display()))?;
+    draw_png(path, (layout.width, layout.height), |root| {
+        draw_particles(root, &layout, points, values, plot)
+    })
 }
 
 /// As [`render_particles`], into memory: the layout and the image's RGB bytes, row by row
@@ -197,10 +197,9 @@ pub fn render_particles_rgb(
     plot: &ParticlePlot,
 ) -> Result<(ParticleLayout, Vec<u8>), String> {
     let layout = particle_layout(points, plot)?;
-    let mut rgb = vec![0; 3 * layout.width as usize * layout.height as usize];
-    let root = BitMapBackend::with_buffer(&mut rgb, (layout.width, layout.height)).into_drawing_area();
-    draw_particles(&root, &layout, points, values, plot)?;
-    drop(root);
+    let rgb = draw_rgb((layout.width, layout.height), |root| {
+        draw_particles(root, &layout, points, values, plot)
+    })?;
     Ok((layout, rgb))
 }
 
@@ -295,10 +294,8 @@ fn draw_particles(
     chart
         .draw_series(shown_values().map(|(p, &v)| Circle::new((p.x, p.y), radius, colour(v).filled())))
         .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))
+    Ok(())
 }
-
-type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 /// A vertical viridis bar from `low` to `high`, labelled.
 fn draw_colour_bar(area: &Area, label: &str, low: f64, high: f64) -> Result<(), String> {
