@@ -7,11 +7,8 @@
 //! (x_f - L0) / L0 to the front where the deposit is 1 d and 2 d deep (the outer edge of the
 //! outermost bin that deep).
 //!
-//! The run's depth at the fronts is the probe's depth by volume, the depth of a continuum of
-//! the same mass, as a continuum reference's is (Gerris's: the top of its cells more than
-//! half full; `systems/output/runout.rs`). The surface's envelope, the top particle of a bin
-//! plus DL / 2, counts a bin that holds one particle strayed from the deposit as a full layer
-//! deep: its fronts are reported beside.
+//! The run's depth at the fronts is the probe's depth by volume (`systems/output/runout.rs`
+//! says why); the fronts of the surface's envelope are reported beside.
 
 use crate::Scene;
 use crate::scene::{Block, Rheology};
@@ -90,23 +87,17 @@ fn nearest_row(scene: &mut Scene, _: &Context) -> Result<(), String> {
     Ok(())
 }
 
-/// The run's final surface (m), from its Runout probe.
-pub fn final_surface(sim: &Simulation) -> Result<Profile, String> {
+/// The run's final surface and its deposit's depth by volume (m), from its Runout probe.
+fn final_deposit(sim: &Simulation) -> Result<(Profile, Profile), String> {
     let probe = sim
         .probes::<Runout>()
         .first()
         .ok_or("the scene has no Runout probe")?;
     let heights: Vec<f64> = probe.surface.iter().map(|h| h - probe.bed).collect();
-    Ok(Profile::from_surface_bins(probe.left, probe.bin, &heights))
-}
-
-/// The run's final deposit depth by volume (m), from its Runout probe.
-fn deposit_depths(sim: &Simulation) -> Result<Profile, String> {
-    let probe = sim
-        .probes::<Runout>()
-        .first()
-        .ok_or("the scene has no Runout probe")?;
-    Ok(Profile::from_surface_bins(probe.left, probe.bin, &probe.depths))
+    Ok((
+        Profile::from_surface_bins(probe.left, probe.bin, &heights),
+        Profile::from_surface_bins(probe.left, probe.bin, &probe.depths),
+    ))
 }
 
 fn grain_diameter(scene: &Scene) -> Result<f64, String> {
@@ -127,7 +118,11 @@ fn measure(context: &Context, sim: &Simulation) -> Result<Measured, String> {
     let l0 = context.length;
     let d = grain_diameter(context.scene)? / l0;
     let reference = reference(context)?;
-    let run = final_surface(sim)?.scaled(1.0 / l0, 1.0 / l0);
+    let (surface, depths) = final_deposit(sim)?;
+    let (run, deposit) = (
+        surface.scaled(1.0 / l0, 1.0 / l0),
+        depths.scaled(1.0 / l0, 1.0 / l0),
+    );
     let relative = |run: f64, reference: f64| (run - reference) / reference;
     let mut metrics = vec![
         Metric::relative("H_inf", relative(run.height(), reference.height()), HEIGHT_BAND),
@@ -137,7 +132,6 @@ fn measure(context: &Context, sim: &Simulation) -> Result<Measured, String> {
             PROFILE_BAND,
         ),
     ];
-    let deposit = deposit_depths(sim)?.scaled(1.0 / l0, 1.0 / l0);
     for (k, depth) in [(1, d), (2, 2.0 * d)] {
         let r = reference.front(depth) - 1.0;
         metrics.push(Metric::relative(
