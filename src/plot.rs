@@ -23,6 +23,7 @@ use std::sync::Once;
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
 /// Draws with `draw` onto a canvas of `size` pixels: its RGB bytes, row by row from the top.
+/// `draw`'s errors pass unchanged (the charts' name their file).
 fn draw_rgb(size: (u32, u32), draw: impl FnOnce(&Area) -> Result<(), String>) -> Result<Vec<u8>, String> {
     let mut rgb = vec![0; 3 * size.0 as usize * size.1 as usize];
     {
@@ -41,8 +42,8 @@ fn draw_png(
     size: (u32, u32),
     draw: impl FnOnce(&Area) -> Result<(), String>,
 ) -> Result<(), String> {
+    let rgb = draw_rgb(size, draw)?;
     let fail = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
-    let rgb = draw_rgb(size, draw).map_err(|e| fail(&e))?;
     let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
     encoder.set_color(png::ColorType::Rgb);

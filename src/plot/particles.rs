@@ -183,9 +183,10 @@ pub fn render_particles(
     values: &[f64],
     plot: &ParticlePlot,
 ) -> Result<(), String> {
-    let layout = particle_layout(points, plot).map_err(|e| format!("cannot draw {}: {e}", path.display()))?;
+    let fail = |e: String| format!("cannot draw {}: {e}", path.display());
+    let layout = particle_layout(points, plot).map_err(fail)?;
     draw_png(path, (layout.width, layout.height), |root| {
-        draw_particles(root, &layout, points, values, plot)
+        draw_particles(root, &layout, points, values, plot).map_err(fail)
     })
 }
 
