@@ -1,8 +1,11 @@
 //! Turns a scene into particles: material blocks filled on the lattice, and wall and ghost
 //! particles generated from the wall geometry (docs/physics.md, "Free surface and walls").
 //!
-//! Every particle sits on a cell centre ((i + 1/2) DL, (j + 1/2) DL). A lattice point on the
-//! solid side of a wall line is a wall particle if it lies within DL of the line, and a ghost
+//! Every particle sits on a cell centre ((i + 1/2) DL, (j + 1/2) DL), but for the boundary
+//! rows of an axis-aligned wall line that is not on a cell edge: those are shifted across the
+//! line to lie (k + 1/2) DL from it, as the rows of a line on a cell edge do, so that the
+//! wall's rows stand where the line says at every resolution. A lattice point on the solid
+//! side of a wall line is a wall particle if it lies within DL of the line, and a ghost
 //! particle if it lies within (ghost_layers + 1) DL; the side of a point nearest to a vertex
 //! is decided by the vertex's pseudo-normal, so corners fill correctly. Earlier walls win a
 //! lattice point over later ones, fixed walls over gates.
@@ -22,6 +25,10 @@ pub struct SetupError {
 
 type Lattice = (i64, i64);
 
+/// A boundary particle before it is pushed: its kind, gate, offset to the wall's nearest
+/// point, wall friction and position.
+type BoundaryPoint = (Kind, u16, DVec2, f64, DVec2);
+
 /// Builds the particles of `scene`.
 pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
     let dl = scene.particle_spacing;
@@ -35,7 +42,7 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
     let layers = scene.ghost_layers() as f64;
 
     // Boundary particles, keyed by lattice point (j, i) so iteration is row-major.
-    let mut boundary: BTreeMap<(i64, i64), (Kind, u16, DVec2, f64)> = BTreeMap::new();
+    let mut boundary: BTreeMap<(i64, i64), BoundaryPoint> = BTreeMap::new();
     let walls = scene.walls.iter().map(|w| (w, NO_GATE));
     let gates = scene.gates.iter().enumerate().map(|(k, g)| (&g.wall, k as u16));
     for (wall, gate) in walls.chain(gates) {
@@ -47,13 +54,17 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
             if !in_period(point) || boundary.contains_key(&(point.1, point.0)) {
                 continue;
             }
-            let p = centre(point);
+            let lattice_p = centre(point);
+            let Some(lattice_nearest) = solid_nearest_point(lattice_p, &vertices, side) else {
+                continue;
+            };
+            let p = lattice_p + row_shift(lattice_nearest, &vertices, dl);
             if let Some(nearest) = solid_nearest_point(p, &vertices, side) {
                 let distance = p.distance(nearest);
                 if distance < dl {
-                    boundary.insert((point.1, point.0), (Kind::Wall, gate, nearest - p, friction));
+                    boundary.insert((point.1, point.0), (Kind::Wall, gate, nearest - p, friction, p));
                 } else if distance < reach {
-                    boundary.insert((point.1, point.0), (Kind::Ghost, gate, nearest - p, friction));
+                    boundary.insert((point.1, point.0), (Kind::Ghost, gate, nearest - p, friction, p));
                 }
             }
         }
@@ -94,8 +105,8 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
     // Index of each wall particle by lattice point, for the ghosts' parents.
     let first_boundary = particles.positions.len();
     let mut wall_index: BTreeMap<(i64, i64), (u32, u16)> = BTreeMap::new();
-    for (n, (&(j, i), &(kind, gate, offset, friction))) in boundary.iter().enumerate() {
-        particles.positions.push(centre((i, j)));
+    for (n, (&(j, i), &(kind, gate, offset, friction, position))) in boundary.iter().enumerate() {
+        particles.positions.push(position);
         particles.kinds.push(kind);
         particles.gate_members.push(gate);
         particles.wall_offsets.push(offset);
@@ -129,6 +140,29 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
         }
     }
     Ok(particles)
+}
+
+/// The shift of a boundary point whose nearest wall point is `nearest` that puts its rows at
+/// (k + 1/2) DL from an axis-aligned segment's line through `nearest`: zero for a line on a
+/// cell edge.
+fn row_shift(nearest: DVec2, vertices: &[DVec2], dl: f64) -> DVec2 {
+    let off_edge = |line: f64| {
+        let off = line - dl * (line / dl).round();
+        // A line on a cell edge up to round-off keeps the lattice exactly.
+        if off.abs() < 1e-9 * dl { 0.0 } else { off }
+    };
+    let mut shift = DVec2::ZERO;
+    for w in vertices.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let within = |t: f64, lo: f64, hi: f64| t >= lo.min(hi) - 1e-12 && t <= lo.max(hi) + 1e-12;
+        if (a.x - b.x).abs() < 1e-12 && (nearest.x - a.x).abs() < 1e-12 && within(nearest.y, a.y, b.y) {
+            shift.x = off_edge(a.x);
+        }
+        if (a.y - b.y).abs() < 1e-12 && (nearest.y - a.y).abs() < 1e-12 && within(nearest.x, a.x, b.x) {
+            shift.y = off_edge(a.y);
+        }
+    }
+    shift
 }
 
 fn bounds(points: &[Point]) -> (Point, Point) {
@@ -200,6 +234,39 @@ mod tests {
                 let outside_x = (p.x + 0.05).abs() < 1e-9 || (p.x - 1.05).abs() < 1e-9;
                 let outside_y = (p.y + 0.05).abs() < 1e-9;
                 assert!(outside_x || outside_y, "wall particle off the wall row at {p}");
+            }
+        }
+    }
+
+    /// A tank side off the cell edges (x = 0.95 at DL = 0.1): its rows are shifted to lie DL / 2,
+    /// 3 DL / 2, ... beyond its line, as the rows of the sides on cell edges do; the lattice
+    /// would put them 0, DL, ... beyond it, on the line itself.
+    #[test]
+    fn rows_of_a_side_off_the_cell_edges_lie_half_a_spacing_beyond_its_line() {
+        let mut scene = tank_scene(true);
+        scene.walls = vec![crate::scene::Wall::Tank {
+            min: (0.0, 0.0),
+            max: (0.95, 1.0),
+            open_top: true,
+            slip: crate::scene::Slip::NoSlip,
+        }];
+        let particles = generate(&scene).unwrap();
+        let beyond_right: Vec<f64> = (particles.positions.iter().zip(&particles.kinds))
+            .filter(|(p, k)| **k != Kind::Material && p.x > 0.95 && p.y > 0.2)
+            .map(|(p, _)| p.x - 0.95)
+            .collect();
+        assert!(!beyond_right.is_empty());
+        for d in beyond_right {
+            let rows = d / 0.1 - 0.5;
+            assert!(
+                (rows - rows.round()).abs() < 1e-9,
+                "a row {d:.4} m beyond the line"
+            );
+        }
+        for (p, &k) in particles.positions.iter().zip(&particles.kinds) {
+            if k == Kind::Wall && p.y > 0.2 {
+                let distance = (p.x + 0.05).abs().min((p.x - 1.0).abs());
+                assert!(distance < 1e-9, "wall particle off the wall rows at {p}");
             }
         }
     }
