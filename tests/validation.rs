@@ -118,11 +118,13 @@ fn the_report_shows_every_case_with_its_plots_and_table() {
 }
 
 /// The bands can fail: the glass beads' static friction 10 % above Jop et al.'s (mu_s 0.42005
-/// instead of 0.38186) leaves a band unmet that the beads' own meets (measured: the a = 2
-/// deposit's H_inf +3.50 % against +0.47 %, past its 3 % band).
+/// instead of 0.38186) leaves a band unmet that the beads' own meets. On the cheapest case,
+/// the a = 0.5 column (3-4 s), measured: the front where the deposit is 1 d deep -19.5 %
+/// against -6.0 %, past its 10 % band (on the a = 2 column, 38 s: H_inf +3.50 % against
+/// +0.47 %, past its 3 % band).
 #[test]
 fn a_friction_ten_percent_off_fails_a_band_the_true_one_meets() {
-    let cases = validation::select(&["gerris_a2".into()]).unwrap();
+    let cases = validation::select(&["staron_a0.5".into()]).unwrap();
     let off = validation::run(
         &cases,
         Tier::Quick,
@@ -131,7 +133,7 @@ fn a_friction_ten_percent_off_fails_a_band_the_true_one_meets() {
     );
     let true_friction: Vec<Run> = quick()
         .iter()
-        .filter(|r| r.case == "gerris_a2")
+        .filter(|r| r.case == "staron_a0.5")
         .cloned()
         .collect();
     let (off, true_friction) = (not_met(&off), not_met(&true_friction));
