@@ -4,8 +4,10 @@
 //! keeps accelerating. The accuracy test runs at the shipped H / DL = 15 (about 2 minutes),
 //! the others at H / DL = 10 (about a minute) or coarser.
 
+mod one_thread;
 mod watch;
 
+use one_thread::on_one_thread;
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::profiles::{layer_errors, rows, uniform_layer};
 use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Slip, Wall, WallModel};
@@ -68,39 +70,41 @@ fn speeds(sim: &Simulation) -> (f64, f64) {
 /// tau 3.9 %, mu within 0.011; with the Hamiltonian form tau was 6.4 % off.
 #[test]
 fn layer_at_24_5_degrees_reaches_bagnolds_profile() {
-    let scene = chute(24.5, 15.0, 2.5, 3.0);
-    let mut sim = Simulation::new(&scene).unwrap();
-    sim.run_until(scene.end_time).unwrap();
-    let samples = &sim.probes::<DepthProfileSamples>()[0];
-    let layer = uniform_layer(&scene, samples).unwrap();
-    let profile = rows(samples);
-    let errors = layer_errors(&profile, &layer, scene.particle_spacing).unwrap();
-    println!("measured depth {:.4} m; {errors:?}", layer.depth);
-    assert!(
-        (layer.depth - DEPTH).abs() < 0.02 * DEPTH,
-        "depth {:.4} m",
-        layer.depth
-    );
-    assert!(
-        errors.velocity_l2 < 0.05,
-        "velocity off Bagnold by {:.3} (L2)",
-        errors.velocity_l2
-    );
-    assert!(
-        errors.pressure_max < 0.05,
-        "pressure off by {:.3}",
-        errors.pressure_max
-    );
-    assert!(
-        errors.shear_stress_max < 0.05,
-        "shear stress off by {:.3}",
-        errors.shear_stress_max
-    );
-    assert!(
-        errors.friction_max < 0.03,
-        "mu off tan(theta) by {:.3}",
-        errors.friction_max
-    );
+    on_one_thread(|| {
+        let scene = chute(24.5, 15.0, 2.5, 3.0);
+        let mut sim = Simulation::new(&scene).unwrap();
+        sim.run_until(scene.end_time).unwrap();
+        let samples = &sim.probes::<DepthProfileSamples>()[0];
+        let layer = uniform_layer(&scene, samples).unwrap();
+        let profile = rows(samples);
+        let errors = layer_errors(&profile, &layer, scene.particle_spacing).unwrap();
+        println!("measured depth {:.4} m; {errors:?}", layer.depth);
+        assert!(
+            (layer.depth - DEPTH).abs() < 0.02 * DEPTH,
+            "depth {:.4} m",
+            layer.depth
+        );
+        assert!(
+            errors.velocity_l2 < 0.05,
+            "velocity off Bagnold by {:.3} (L2)",
+            errors.velocity_l2
+        );
+        assert!(
+            errors.pressure_max < 0.05,
+            "pressure off by {:.3}",
+            errors.pressure_max
+        );
+        assert!(
+            errors.shear_stress_max < 0.05,
+            "shear stress off by {:.3}",
+            errors.shear_stress_max
+        );
+        assert!(
+            errors.friction_max < 0.03,
+            "mu off tan(theta) by {:.3}",
+            errors.friction_max
+        );
+    })
 }
 
 /// A thin layer, H/DL = 6, at 24.5 deg on walls that carry the material's extrapolated
@@ -116,63 +120,66 @@ fn layer_at_24_5_degrees_reaches_bagnolds_profile() {
 /// 0.4491 against tan theta = 0.4557 (-1.4 %).
 #[test]
 fn thin_layer_on_walls_of_the_materials_shear_reaches_bagnolds_profile() {
-    let mut scene = chute(24.5, 6.0, 2.5, 3.0);
-    scene.solver.walls = WallModel::ExtrapolatedShear;
-    let period = scene.domain.max.0;
-    scene.probes.push(Probe::BottomPressure(BottomPressureSpec {
-        name: "plate".into(),
-        times: (0..6).map(|k| 2.5 + 0.1 * k as f64).collect(),
-        width: period,
-        bed: 0.0,
-    }));
-    let mut sim = Simulation::new(&scene).unwrap();
-    sim.run_until(scene.end_time).unwrap();
-    let samples = &sim.probes::<DepthProfileSamples>()[0];
-    let layer = uniform_layer(&scene, samples).unwrap();
-    let errors = layer_errors(&rows(samples), &layer, scene.particle_spacing).unwrap();
-    println!("depth {:.4} m; {errors:?}", layer.depth);
-    assert!(
-        errors.velocity_l2 < 0.08,
-        "velocity off Bagnold by {:.3} (L2)",
-        errors.velocity_l2
-    );
-    // The bed holds the whole layer: the plate's stresses are its weight per metre, and their
-    // ratio tan theta (steady, periodic: no other force along the slope).
-    let theta = scene.gravity.slope_deg.to_radians();
-    let dl = scene.particle_spacing;
-    let material = sim
-        .column::<Kinds>()
-        .unwrap()
-        .iter()
-        .filter(|k| **k == Kind::Material)
-        .count();
-    let weight = material as f64 * scene.material.density * dl * dl * scene.gravity.magnitude / period;
-    let plate = &sim.probes::<BottomPressure>()[0];
-    let stresses: Vec<(f64, f64)> = (0..plate.times.times.len())
-        .map(|k| plate.stresses(k, 0))
-        .collect();
-    let mean = |f: &dyn Fn(&(f64, f64)) -> f64| stresses.iter().map(f).sum::<f64>() / stresses.len() as f64;
-    let (sigma, tau) = (mean(&|s| s.0), mean(&|s| s.1));
-    println!(
-        "plate, 2.5-3 s: sigma_b {sigma:.2} Pa (weight {:.2}), tau_b {tau:.2} Pa ({:.2}); friction {:.4} (tan theta {:.4}); per snapshot {stresses:?}",
-        weight * theta.cos(),
-        weight * theta.sin(),
-        tau / sigma,
-        theta.tan()
-    );
-    assert!(
-        (sigma - weight * theta.cos()).abs() < 0.02 * weight * theta.cos(),
-        "the plate's normal stress {sigma:.2} Pa is not the layer's weight"
-    );
-    assert!(
-        (tau - weight * theta.sin()).abs() < 0.02 * weight * theta.sin(),
-        "the plate's shear stress {tau:.2} Pa does not hold the layer"
-    );
-    assert!(
-        (tau / sigma - theta.tan()).abs() < 0.02 * theta.tan(),
-        "the bed's friction {:.4} is not tan theta",
-        tau / sigma
-    );
+    on_one_thread(|| {
+        let mut scene = chute(24.5, 6.0, 2.5, 3.0);
+        scene.solver.walls = WallModel::ExtrapolatedShear;
+        let period = scene.domain.max.0;
+        scene.probes.push(Probe::BottomPressure(BottomPressureSpec {
+            name: "plate".into(),
+            times: (0..6).map(|k| 2.5 + 0.1 * k as f64).collect(),
+            width: period,
+            bed: 0.0,
+        }));
+        let mut sim = Simulation::new(&scene).unwrap();
+        sim.run_until(scene.end_time).unwrap();
+        let samples = &sim.probes::<DepthProfileSamples>()[0];
+        let layer = uniform_layer(&scene, samples).unwrap();
+        let errors = layer_errors(&rows(samples), &layer, scene.particle_spacing).unwrap();
+        println!("depth {:.4} m; {errors:?}", layer.depth);
+        assert!(
+            errors.velocity_l2 < 0.08,
+            "velocity off Bagnold by {:.3} (L2)",
+            errors.velocity_l2
+        );
+        // The bed holds the whole layer: the plate's stresses are its weight per metre, and their
+        // ratio tan theta (steady, periodic: no other force along the slope).
+        let theta = scene.gravity.slope_deg.to_radians();
+        let dl = scene.particle_spacing;
+        let material = sim
+            .column::<Kinds>()
+            .unwrap()
+            .iter()
+            .filter(|k| **k == Kind::Material)
+            .count();
+        let weight = material as f64 * scene.material.density * dl * dl * scene.gravity.magnitude / period;
+        let plate = &sim.probes::<BottomPressure>()[0];
+        let stresses: Vec<(f64, f64)> = (0..plate.times.times.len())
+            .map(|k| plate.stresses(k, 0))
+            .collect();
+        let mean =
+            |f: &dyn Fn(&(f64, f64)) -> f64| stresses.iter().map(f).sum::<f64>() / stresses.len() as f64;
+        let (sigma, tau) = (mean(&|s| s.0), mean(&|s| s.1));
+        println!(
+            "plate, 2.5-3 s: sigma_b {sigma:.2} Pa (weight {:.2}), tau_b {tau:.2} Pa ({:.2}); friction {:.4} (tan theta {:.4}); per snapshot {stresses:?}",
+            weight * theta.cos(),
+            weight * theta.sin(),
+            tau / sigma,
+            theta.tan()
+        );
+        assert!(
+            (sigma - weight * theta.cos()).abs() < 0.02 * weight * theta.cos(),
+            "the plate's normal stress {sigma:.2} Pa is not the layer's weight"
+        );
+        assert!(
+            (tau - weight * theta.sin()).abs() < 0.02 * weight * theta.sin(),
+            "the plate's shear stress {tau:.2} Pa does not hold the layer"
+        );
+        assert!(
+            (tau / sigma - theta.tan()).abs() < 0.02 * theta.tan(),
+            "the bed's friction {:.4} is not tan theta",
+            tau / sigma
+        );
+    })
 }
 
 /// Below mu_s = tan 20.9 deg no steady flow exists. The regularised rheology (eq. 20) is a
@@ -214,50 +221,52 @@ fn layer_at_19_degrees_stays_at_rest_for_ten_seconds_at_five_spacings_deep() {
 /// layer's.
 #[test]
 fn layer_at_19_degrees_slides_as_a_plug_on_a_coulomb_bed() {
-    let theta = 19f64.to_radians();
-    let on_bed = |friction: f64, end_time: f64| {
-        let mut scene = regularised(
-            chute(19.0, 10.0, 0.2, end_time),
-            MuIRegularisation::Reference,
-            Some(1e5),
-        );
-        let Wall::Polyline { slip, .. } = &mut scene.walls[0] else {
-            unreachable!("the chute's bed is a polyline")
+    on_one_thread(|| {
+        let theta = 19f64.to_radians();
+        let on_bed = |friction: f64, end_time: f64| {
+            let mut scene = regularised(
+                chute(19.0, 10.0, 0.2, end_time),
+                MuIRegularisation::Reference,
+                Some(1e5),
+            );
+            let Wall::Polyline { slip, .. } = &mut scene.walls[0] else {
+                unreachable!("the chute's bed is a polyline")
+            };
+            *slip = Slip::Coulomb { friction };
+            scene
         };
-        *slip = Slip::Coulomb { friction };
-        scene
-    };
-    for friction in [0.1, 0.25] {
-        let scene = on_bed(friction, 0.4);
-        let mut sim = Simulation::new(&scene).unwrap();
-        sim.run_until(0.2).unwrap();
-        let early = speeds(&sim).0;
-        sim.run_until(0.4).unwrap();
-        let (late, (bottom, top)) = (
-            speeds(&sim).0,
-            bottom_and_top_speeds(&sim, scene.particle_spacing),
-        );
-        let acceleration = (late - early) / 0.2;
-        let expected = scene.gravity.magnitude * (theta.sin() - friction * theta.cos());
-        println!(
-            "mu_w = {friction}: acceleration {acceleration:.4} m/s^2 (g (sin - mu_w cos) = {expected:.4}); at 0.4 s mean {late:.4}, bottom row {bottom:.4}, top row {top:.4} m/s"
-        );
+        for friction in [0.1, 0.25] {
+            let scene = on_bed(friction, 0.4);
+            let mut sim = Simulation::new(&scene).unwrap();
+            sim.run_until(0.2).unwrap();
+            let early = speeds(&sim).0;
+            sim.run_until(0.4).unwrap();
+            let (late, (bottom, top)) = (
+                speeds(&sim).0,
+                bottom_and_top_speeds(&sim, scene.particle_spacing),
+            );
+            let acceleration = (late - early) / 0.2;
+            let expected = scene.gravity.magnitude * (theta.sin() - friction * theta.cos());
+            println!(
+                "mu_w = {friction}: acceleration {acceleration:.4} m/s^2 (g (sin - mu_w cos) = {expected:.4}); at 0.4 s mean {late:.4}, bottom row {bottom:.4}, top row {top:.4} m/s"
+            );
+            assert!(
+                (acceleration - expected).abs() < 0.05 * expected,
+                "mu_w = {friction}: the layer accelerates at {acceleration:.4} m/s^2, Coulomb at {expected:.4}"
+            );
+            assert!(
+                (top - bottom).abs() < 0.02 * late,
+                "mu_w = {friction}: not a plug: bottom row {bottom:.4}, top row {top:.4} m/s"
+            );
+        }
+        let scene = on_bed(0.5, 2.0);
+        let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
+        println!("mu_w = 0.5: worst speed from 1 s to 2 s {worst:.2e} m/s; the cap's creep {creep:.2e} m/s");
         assert!(
-            (acceleration - expected).abs() < 0.05 * expected,
-            "mu_w = {friction}: the layer accelerates at {acceleration:.4} m/s^2, Coulomb at {expected:.4}"
+            worst < 1.5 * creep,
+            "mu_w = 0.5: the layer moves at {worst:.2e} m/s"
         );
-        assert!(
-            (top - bottom).abs() < 0.02 * late,
-            "mu_w = {friction}: not a plug: bottom row {bottom:.4}, top row {top:.4} m/s"
-        );
-    }
-    let scene = on_bed(0.5, 2.0);
-    let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
-    println!("mu_w = 0.5: worst speed from 1 s to 2 s {worst:.2e} m/s; the cap's creep {creep:.2e} m/s");
-    assert!(
-        worst < 1.5 * creep,
-        "mu_w = 0.5: the layer moves at {worst:.2e} m/s"
-    );
+    })
 }
 
 /// Mean speeds (m/s) of the material particles in the lowest and the highest row.
@@ -383,22 +392,24 @@ fn energy_rates(sim: &Simulation) -> (f64, f64) {
 /// The largest material speed seen at 0.25 s intervals from 1 s to the scene's end (m/s),
 /// the run watched at every step (`Watched`, whose bounds it asserts).
 fn worst_speed_after_one_second(scene: &Scene) -> f64 {
-    let mut watched = Watched::new(scene);
-    let mut worst: f64 = 0.0;
-    for k in 1..=(4.0 * scene.end_time).round() as usize {
-        watched.run_until(0.25 * k as f64);
-        let sim = &watched.sim;
-        let (mean, max) = speeds(sim);
-        println!(
-            "t = {:.2} s: mean speed {mean:.2e} m/s, max {max:.2e} m/s",
-            sim.time()
-        );
-        if sim.time() >= 1.0 {
-            worst = worst.max(max);
+    on_one_thread(|| {
+        let mut watched = Watched::new(scene);
+        let mut worst: f64 = 0.0;
+        for k in 1..=(4.0 * scene.end_time).round() as usize {
+            watched.run_until(0.25 * k as f64);
+            let sim = &watched.sim;
+            let (mean, max) = speeds(sim);
+            println!(
+                "t = {:.2} s: mean speed {mean:.2e} m/s, max {max:.2e} m/s",
+                sim.time()
+            );
+            if sim.time() >= 1.0 {
+                worst = worst.max(max);
+            }
         }
-    }
-    watched.finish(&scene.name);
-    worst
+        watched.finish(&scene.name);
+        worst
+    })
 }
 
 /// The chute with another regularisation of mu(I) and, if given, another viscosity cap.
@@ -490,29 +501,31 @@ fn layer_at_35_degrees_keeps_accelerating() {
 /// least acceleration a layer at friction mu_2 has, over every 0.25 s to the scene's end,
 /// the run watched at every step (`Watched`, whose bounds it asserts).
 fn accelerates(scene: &Scene, label: &str) {
-    let mut watched = Watched::new(scene);
-    let mut means = Vec::new();
-    for k in 1..=(4.0 * scene.end_time).round() as usize {
-        watched.run_until(0.25 * k as f64);
-        means.push(speeds(&watched.sim).0);
-    }
-    watched.finish(label);
-    println!("{label}: mean speeds every 0.25 s: {means:?}");
-    let Rheology::MuI(mu_i) = &scene.material.rheology else {
-        unreachable!("the chute is a mu(I) material")
-    };
-    let mu_2 = mu_i.mu_2;
-    let theta = scene.gravity.slope_deg.to_radians();
-    let least = scene.gravity.magnitude * (theta.sin() - mu_2 * theta.cos());
-    for pair in means.windows(2) {
-        let acceleration = (pair[1] - pair[0]) / 0.25;
-        assert!(
-            acceleration > least,
-            "{label}: the layer's mean speed went from {:.3} to {:.3} m/s: {acceleration:.3} m/s^2, below {least:.3}",
-            pair[0],
-            pair[1]
-        );
-    }
+    on_one_thread(|| {
+        let mut watched = Watched::new(scene);
+        let mut means = Vec::new();
+        for k in 1..=(4.0 * scene.end_time).round() as usize {
+            watched.run_until(0.25 * k as f64);
+            means.push(speeds(&watched.sim).0);
+        }
+        watched.finish(label);
+        println!("{label}: mean speeds every 0.25 s: {means:?}");
+        let Rheology::MuI(mu_i) = &scene.material.rheology else {
+            unreachable!("the chute is a mu(I) material")
+        };
+        let mu_2 = mu_i.mu_2;
+        let theta = scene.gravity.slope_deg.to_radians();
+        let least = scene.gravity.magnitude * (theta.sin() - mu_2 * theta.cos());
+        for pair in means.windows(2) {
+            let acceleration = (pair[1] - pair[0]) / 0.25;
+            assert!(
+                acceleration > least,
+                "{label}: the layer's mean speed went from {:.3} to {:.3} m/s: {acceleration:.3} m/s^2, below {least:.3}",
+                pair[0],
+                pair[1]
+            );
+        }
+    })
 }
 
 /// Above mu_2 both other regularisations accelerate as the reference does: their curves are
@@ -531,37 +544,39 @@ fn regularised_layers_at_35_degrees_keep_accelerating() {
 /// An open channel end: grains that pass the outlet leave every column, and the run goes on.
 #[test]
 fn grains_leave_over_the_outlet() {
-    let text = r#"Scene(
-        name: "outlet",
-        domain: Domain(min: (0.0, 0.0), max: (0.2, 0.05)),
-        material: Material(density: 1500.0, rheology: MuI()),
-        particle_spacing: 0.004,
-        blocks: [Rectangle(min: (0.1, 0.0), max: (0.18, 0.02))],
-        walls: [Polyline(points: [(0.0, 0.0), (0.2, 0.0)], solid_side: Right)],
-        gravity: Gravity(slope_deg: 35.0),
-        outlet: Some(0.19),
-        solver: Solver(sound_speed: Fixed(10.0), viscous_term: Implicit()),
-        end_time: 0.4,
-    )"#;
-    let scene = Scene::parse("outlet.ron".as_ref(), text).unwrap();
-    let mut sim = Simulation::new(&scene).unwrap();
-    let (before, walls, ghosts) = sim.particle_counts();
-    sim.run_until(scene.end_time).unwrap();
-    let (after, walls_after, ghosts_after) = sim.particle_counts();
-    println!("material particles: {before} -> {after}");
-    assert!(after < before, "no grain left: {after} of {before}");
-    assert_eq!(
-        (walls, ghosts),
-        (walls_after, ghosts_after),
-        "the outlet removes material only"
-    );
-    let positions = sim.column::<talus::particles::Positions>().unwrap();
-    let kinds = sim.column::<Kinds>().unwrap();
-    assert!(
-        positions
-            .iter()
-            .zip(kinds)
-            .all(|(r, k)| *k != Kind::Material || r.x <= 0.19),
-        "a grain stayed past the outlet"
-    );
+    on_one_thread(|| {
+        let text = r#"Scene(
+            name: "outlet",
+            domain: Domain(min: (0.0, 0.0), max: (0.2, 0.05)),
+            material: Material(density: 1500.0, rheology: MuI()),
+            particle_spacing: 0.004,
+            blocks: [Rectangle(min: (0.1, 0.0), max: (0.18, 0.02))],
+            walls: [Polyline(points: [(0.0, 0.0), (0.2, 0.0)], solid_side: Right)],
+            gravity: Gravity(slope_deg: 35.0),
+            outlet: Some(0.19),
+            solver: Solver(sound_speed: Fixed(10.0), viscous_term: Implicit()),
+            end_time: 0.4,
+        )"#;
+        let scene = Scene::parse("outlet.ron".as_ref(), text).unwrap();
+        let mut sim = Simulation::new(&scene).unwrap();
+        let (before, walls, ghosts) = sim.particle_counts();
+        sim.run_until(scene.end_time).unwrap();
+        let (after, walls_after, ghosts_after) = sim.particle_counts();
+        println!("material particles: {before} -> {after}");
+        assert!(after < before, "no grain left: {after} of {before}");
+        assert_eq!(
+            (walls, ghosts),
+            (walls_after, ghosts_after),
+            "the outlet removes material only"
+        );
+        let positions = sim.column::<talus::particles::Positions>().unwrap();
+        let kinds = sim.column::<Kinds>().unwrap();
+        assert!(
+            positions
+                .iter()
+                .zip(kinds)
+                .all(|(r, k)| *k != Kind::Material || r.x <= 0.19),
+            "a grain stayed past the outlet"
+        );
+    })
 }

@@ -5,6 +5,9 @@
 //! continuum simulations of Lagree, Staron & Popinet 2011 are set up. The Runout probe gives
 //! the fronts, heights and energies.
 
+mod one_thread;
+
+use one_thread::on_one_thread;
 use talus::analytical::{DepositBounds, steepest_slope_at_rest};
 use talus::plot::{LinePanel, Series, line_panels};
 use talus::scene::{Rheology, Slip, WallModel};
@@ -30,24 +33,29 @@ const PEAK_TIME: f64 = 0.06;
 const RELEASED: f64 = 0.32740;
 const DISSIPATED: f64 = 0.32735;
 
-/// The column of aspect ratio `a` on a 0.5 m plate whose far end is an outlet (a grain
-/// reaching it leaves instead of stopping the run), run to `end_time`.
-fn column(a: f64, end_time: f64) -> Scene {
-    column_against(a, end_time, Slip::NoSlip)
+/// The plate's length (m), its far end an outlet (a grain reaching it leaves instead of
+/// stopping the run): the runout table's, whose a = 6 column runs 0.3 m.
+const PLATE: f64 = 0.5;
+/// The plate of the columns of a <= 2, whose grains stop within 0.21 m (the a = 2 column's
+/// extreme particle, 4.0 L_0 beyond the gate): the still wall and ghost particles of the
+/// long plate's far end were a third of these runs' time.
+const SHORT_PLATE: f64 = 0.3;
+
+/// The column of aspect ratio `a` against a no-slip back wall, on a plate `plate` m long, run
+/// to `end_time`.
+fn column(a: f64, end_time: f64, plate: f64) -> Scene {
+    column_at(a, end_time, Slip::NoSlip, SPACING, plate)
 }
 
-/// As [`column`], with the back wall's `slip` (the floor holds the grains).
-fn column_against(a: f64, end_time: f64, back_wall: Slip) -> Scene {
-    column_at(a, end_time, back_wall, SPACING)
-}
-
-/// As [`column_against`], at the particle spacing `spacing` (m).
-fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
+/// As [`column`], with the back wall's `slip` (the floor holds the grains), at the particle
+/// spacing `spacing` (m).
+fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64, plate: f64) -> Scene {
     let height = a * LENGTH;
+    let outlet = plate - 0.01;
     let top = ((height + 0.04) / spacing).round() * spacing;
     let walls = match back_wall {
         Slip::NoSlip => {
-            format!("Polyline(points: [(0.0, {top}), (0.0, 0.0), (0.5, 0.0)], solid_side: Right)")
+            format!("Polyline(points: [(0.0, {top}), (0.0, 0.0), ({plate}, 0.0)], solid_side: Right)")
         }
         slip => {
             let slip = match slip {
@@ -55,7 +63,7 @@ fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
                 other => format!("{other:?}"),
             };
             format!(
-                "Polyline(points: [(0.0, 0.0), (0.5, 0.0)], solid_side: Right), \
+                "Polyline(points: [(0.0, 0.0), ({plate}, 0.0)], solid_side: Right), \
                  Polyline(points: [(0.0, {top}), (0.0, 0.0)], solid_side: Right, slip: {slip})"
             )
         }
@@ -63,7 +71,7 @@ fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
     let text = format!(
         r#"Scene(
     name: "column_a{a}",
-    domain: Domain(min: (0.0, 0.0), max: (0.5, {top})),
+    domain: Domain(min: (0.0, 0.0), max: ({plate}, {top})),
     material: Material(density: {DENSITY}, rheology: MuI()),
     particle_spacing: {spacing},
     blocks: [Rectangle(min: (0.0, 0.0), max: ({LENGTH}, {height}))],
@@ -72,7 +80,7 @@ fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
         wall: Polyline(points: [({LENGTH}, 0.0), ({LENGTH}, {height})], solid_side: Right),
         release: Remove(at: 0.0),
     )],
-    outlet: Some(0.49),
+    outlet: Some({outlet}),
     solver: Solver(
         sound_speed: Fixed(10.0),
         viscous_term: Implicit(),
@@ -87,12 +95,27 @@ fn column_at(a: f64, end_time: f64, back_wall: Slip, spacing: f64) -> Scene {
 }
 
 /// Runs `scene` to its end and returns its runout probe's key numbers and the probe itself
-/// (its rows' energies, the final deposit).
-fn run(scene: &Scene) -> (RunoutSummary, Runout) {
-    let mut sim = Simulation::new(scene).unwrap();
-    sim.run_until(scene.end_time).unwrap();
-    let probe = sim.probes::<Runout>()[0].clone();
-    (runout_summary(&probe).unwrap(), probe)
+/// (its rows' energies, the final deposit), and how many grains left over the outlet.
+fn run(scene: &Scene) -> (RunoutSummary, Runout, usize) {
+    on_one_thread(|| {
+        let mut sim = Simulation::new(scene).unwrap();
+        let grains = sim.particle_counts().0;
+        sim.run_until(scene.end_time).unwrap();
+        let probe = sim.probes::<Runout>()[0].clone();
+        let departed = grains - sim.particle_counts().0;
+        (runout_summary(&probe).unwrap(), probe, departed)
+    })
+}
+
+/// As [`run`], for a column on the short plate, which must hold the whole deposit.
+fn run_on_short_plate(scene: &Scene) -> (RunoutSummary, Runout) {
+    let (summary, probe, departed) = run(scene);
+    assert_eq!(
+        departed, 0,
+        "{}: grains reached the short plate's outlet",
+        scene.name
+    );
+    (summary, probe)
 }
 
 /// Kinetic, potential and dissipated energy of the a = 1 column over its first 0.3 s: the
@@ -106,8 +129,8 @@ fn run(scene: &Scene) -> (RunoutSummary, Runout) {
 /// of 0.5 m, another particle order, moved the kinetic energy by 0.003 %).
 #[test]
 fn mechanical_energy_of_a_coarse_collapse() {
-    let scene = column(1.0, 0.3);
-    let (summary, probe) = run(&scene);
+    let scene = column(1.0, 0.3, PLATE);
+    let (summary, probe, _) = run(&scene);
     let energies: Vec<(f64, f64, f64)> = probe
         .rows
         .iter()
@@ -166,8 +189,8 @@ fn lube_runout(a: f64) -> f64 {
 /// experiments stop within about 3 tau_c.
 #[test]
 fn deposits_follow_the_aspect_ratio_regimes() {
-    let (low, _) = run(&column(0.5, 0.4));
-    let (high, _) = run(&column(2.0, 0.4));
+    let (low, _) = run_on_short_plate(&column(0.5, 0.4, SHORT_PLATE));
+    let (high, _) = run_on_short_plate(&column(2.0, 0.4, SHORT_PLATE));
     println!(
         "a = 0.5: H_inf / H_0 = {:.3}, at rest at {:?} s; a = 2: {:.3}, at rest at {:?} s",
         low.final_height / low.initial_height,
@@ -238,36 +261,47 @@ fn face_slope(probe: &Runout, low: f64, high: f64) -> f64 {
 /// against a free-slip back wall, the runouts at 3 tau_c were 0.26 (a = 0.5) and 0.88
 /// (a = 1), short of 0.605 and 1.200.
 #[test]
-fn deposits_at_rest_are_no_steeper_than_their_friction_holds() {
+fn a_low_deposit_at_rest_is_no_steeper_than_its_friction_holds() {
+    deposit_at_rest_within_its_bounds(0.5, 0.5 * SPACING);
+}
+
+/// As the low column's, for the a = 2 column at L_0 / DL = 16.
+#[test]
+fn a_tall_deposit_at_rest_is_no_steeper_than_its_friction_holds() {
+    deposit_at_rest_within_its_bounds(2.0, SPACING);
+}
+
+/// The column of aspect ratio `a` at the spacing `spacing` (m), against a free-slip back wall
+/// on the walls of the material's shear, to 5 tau_c: at rest, its face no steeper than the
+/// glass beads' slope at rest, its runout and height within `DepositBounds`.
+fn deposit_at_rest_within_its_bounds(a: f64, spacing: f64) {
     let slope = glass_beads_slope_at_rest();
-    for (a, spacing) in [(0.5, 0.5 * SPACING), (2.0, SPACING)] {
-        let end = 5.0 * (a * LENGTH / GRAVITY).sqrt();
-        let mut scene = column_at(a, end, Slip::FreeSlip, spacing);
-        scene.solver.walls = WallModel::ExtrapolatedShear;
-        let (s, probe) = run(&scene);
-        let bounds = DepositBounds::new(a, slope);
-        let (runout, height) = (s.runout.1.unwrap(), s.final_height / LENGTH);
-        let face = face_slope(&probe, 0.3 * s.final_height, 0.8 * s.final_height);
-        println!(
-            "a = {a}, L_0 / DL = {}: face {face:.4} (at most {slope:.4}), runout {runout:.3} (at least {:.3}), H / L_0 {height:.3} (at most {:.3}), at rest at {:?} s",
-            LENGTH / spacing,
-            bounds.shortest_runout,
-            bounds.tallest,
-            s.stop_time
-        );
-        assert!(s.stop_time.is_some(), "a = {a}: still flowing at {end:.3} s");
-        assert!(face <= slope, "a = {a}: face {face:.4} steeper than {slope:.4}");
-        assert!(
-            runout >= bounds.shortest_runout,
-            "a = {a}: runout {runout:.3}, shorter than any deposit at rest ({:.3})",
-            bounds.shortest_runout
-        );
-        assert!(
-            height <= bounds.tallest,
-            "a = {a}: H / L_0 = {height:.3}, taller than any deposit at rest ({:.3})",
-            bounds.tallest
-        );
-    }
+    let end = 5.0 * (a * LENGTH / GRAVITY).sqrt();
+    let mut scene = column_at(a, end, Slip::FreeSlip, spacing, SHORT_PLATE);
+    scene.solver.walls = WallModel::ExtrapolatedShear;
+    let (s, probe) = run_on_short_plate(&scene);
+    let bounds = DepositBounds::new(a, slope);
+    let (runout, height) = (s.runout.1.unwrap(), s.final_height / LENGTH);
+    let face = face_slope(&probe, 0.3 * s.final_height, 0.8 * s.final_height);
+    println!(
+        "a = {a}, L_0 / DL = {}: face {face:.4} (at most {slope:.4}), runout {runout:.3} (at least {:.3}), H / L_0 {height:.3} (at most {:.3}), at rest at {:?} s",
+        LENGTH / spacing,
+        bounds.shortest_runout,
+        bounds.tallest,
+        s.stop_time
+    );
+    assert!(s.stop_time.is_some(), "a = {a}: still flowing at {end:.3} s");
+    assert!(face <= slope, "a = {a}: face {face:.4} steeper than {slope:.4}");
+    assert!(
+        runout >= bounds.shortest_runout,
+        "a = {a}: runout {runout:.3}, shorter than any deposit at rest ({:.3})",
+        bounds.shortest_runout
+    );
+    assert!(
+        height <= bounds.tallest,
+        "a = {a}: H / L_0 = {height:.3}, taller than any deposit at rest ({:.3})",
+        bounds.tallest
+    );
 }
 
 /// The runout table: (L - L_0) / L_0 and H / L_0 at 5 tau_c, tau_c = sqrt(H_0 / g), against
@@ -297,9 +331,9 @@ fn runout_against_aspect_ratio() {
         let (mut grain_points, mut deep_points, mut height_points) = (Vec::new(), Vec::new(), Vec::new());
         for a in [0.5, 1.0, 2.0, 3.0, 4.0, 6.0] {
             let end = 5.0 * (a * LENGTH / GRAVITY).sqrt();
-            let mut scene = column_at(a, end, back_wall, 0.5 * SPACING);
+            let mut scene = column_at(a, end, back_wall, 0.5 * SPACING, PLATE);
             scene.solver.walls = WallModel::ExtrapolatedShear;
-            let (s, probe) = run(&scene);
+            let (s, probe, _) = run(&scene);
             let deep = s.deep_runout.1.unwrap();
             let grain = probe.fronts_deeper_than(GRAIN).1 / LENGTH - 1.0;
             println!(
@@ -390,8 +424,8 @@ fn runout_against_resolution() {
     ] {
         let mut thick_runouts = Vec::new();
         for &dl in spacings {
-            let scene = column_at(a, 5.0 * (a * LENGTH / GRAVITY).sqrt(), Slip::FreeSlip, dl);
-            let (s, _) = run(&scene);
+            let scene = column_at(a, 5.0 * (a * LENGTH / GRAVITY).sqrt(), Slip::FreeSlip, dl, PLATE);
+            let (s, _, _) = run(&scene);
             let thick = s.deep_runout.1.unwrap();
             println!(
                 "| {a} | {:.3} | {:.0} | {:.3} | {thick:.3} | {:.2} | {:.3} | {} |",

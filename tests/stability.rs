@@ -8,8 +8,10 @@
 //! wall take the c0 that keeps that under 1 %, not the default 10 U_max (docs/physics.md,
 //! "Equation of state").
 
+mod one_thread;
 mod watch;
 
+use one_thread::on_one_thread;
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::{Scene, Simulation};
 use watch::assert_weakly_compressible;
@@ -54,48 +56,50 @@ fn state(sim: &Simulation) -> (f64, f64, f64, f64, f64, f64) {
 }
 
 fn watch(text: &str, until: f64) -> Watched {
-    let scene = Scene::parse("stability.ron".as_ref(), text).unwrap();
-    let mut sim = Simulation::new(&scene).unwrap();
-    let (potential0, ..) = state(&sim);
-    // The potential energy there is to release: of the material above its lowest particle.
-    let kinds = sim.column::<Kinds>().unwrap();
-    let g = sim.parameters().gravity;
-    let lowest = (0..kinds.len())
-        .filter(|&i| kinds[i] == Kind::Material)
-        .map(|i| -g.dot(sim.column::<Positions>().unwrap()[i]))
-        .fold(f64::INFINITY, f64::min);
-    let material = kinds.iter().filter(|&&k| k == Kind::Material).count() as f64;
-    let available = potential0 - material * sim.parameters().particle_mass() * lowest;
-    let mut watched = Watched {
-        peak_kinetic: 0.0,
-        worst_excess: f64::NEG_INFINITY,
-        worst_compression: 0.0,
-        final_kinetic: 0.0,
-        final_speed: 0.0,
-        final_top: 0.0,
-        final_left: 0.0,
-        final_right: 0.0,
-    };
-    while sim.time() < until * (1.0 - 1e-12) {
-        let step = sim.step();
-        assert!(step.is_ok(), "{}: {}", scene.name, step.unwrap_err());
-        let (potential, kinetic, ..) = state(&sim);
-        watched.peak_kinetic = watched.peak_kinetic.max(kinetic / available);
-        watched.worst_excess = watched
-            .worst_excess
-            .max((kinetic - (potential0 - potential)) / available);
-        watched.worst_compression = watched.worst_compression.max(watch::compression(&sim));
-    }
-    let (_, kinetic, top, left, right, speed) = state(&sim);
-    watched.final_kinetic = kinetic / available;
-    (
-        watched.final_top,
-        watched.final_left,
-        watched.final_right,
-        watched.final_speed,
-    ) = (top, left, right, speed);
-    println!("{}: {watched:?}", scene.name);
-    watched
+    on_one_thread(|| {
+        let scene = Scene::parse("stability.ron".as_ref(), text).unwrap();
+        let mut sim = Simulation::new(&scene).unwrap();
+        let (potential0, ..) = state(&sim);
+        // The potential energy there is to release: of the material above its lowest particle.
+        let kinds = sim.column::<Kinds>().unwrap();
+        let g = sim.parameters().gravity;
+        let lowest = (0..kinds.len())
+            .filter(|&i| kinds[i] == Kind::Material)
+            .map(|i| -g.dot(sim.column::<Positions>().unwrap()[i]))
+            .fold(f64::INFINITY, f64::min);
+        let material = kinds.iter().filter(|&&k| k == Kind::Material).count() as f64;
+        let available = potential0 - material * sim.parameters().particle_mass() * lowest;
+        let mut watched = Watched {
+            peak_kinetic: 0.0,
+            worst_excess: f64::NEG_INFINITY,
+            worst_compression: 0.0,
+            final_kinetic: 0.0,
+            final_speed: 0.0,
+            final_top: 0.0,
+            final_left: 0.0,
+            final_right: 0.0,
+        };
+        while sim.time() < until * (1.0 - 1e-12) {
+            let step = sim.step();
+            assert!(step.is_ok(), "{}: {}", scene.name, step.unwrap_err());
+            let (potential, kinetic, ..) = state(&sim);
+            watched.peak_kinetic = watched.peak_kinetic.max(kinetic / available);
+            watched.worst_excess = watched
+                .worst_excess
+                .max((kinetic - (potential0 - potential)) / available);
+            watched.worst_compression = watched.worst_compression.max(watch::compression(&sim));
+        }
+        let (_, kinetic, top, left, right, speed) = state(&sim);
+        watched.final_kinetic = kinetic / available;
+        (
+            watched.final_top,
+            watched.final_left,
+            watched.final_right,
+            watched.final_speed,
+        ) = (top, left, right, speed);
+        println!("{}: {watched:?}", scene.name);
+        watched
+    })
 }
 
 /// The energy check every case shares: kinetic energy never above the potential energy
