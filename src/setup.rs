@@ -25,9 +25,15 @@ pub struct SetupError {
 
 type Lattice = (i64, i64);
 
-/// A boundary particle before it is pushed: its kind, gate, offset to the wall's nearest
-/// point, wall friction and position.
-type BoundaryPoint = (Kind, u16, DVec2, f64, DVec2);
+/// A boundary particle before it is pushed.
+struct BoundaryPoint {
+    kind: Kind,
+    gate: u16,
+    /// From the particle to its wall's nearest point (m).
+    offset: DVec2,
+    friction: f64,
+    position: DVec2,
+}
 
 /// Builds the particles of `scene`.
 pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
@@ -61,11 +67,24 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
             let p = lattice_p + row_shift(lattice_nearest, &vertices, dl);
             if let Some(nearest) = solid_nearest_point(p, &vertices, side) {
                 let distance = p.distance(nearest);
-                if distance < dl {
-                    boundary.insert((point.1, point.0), (Kind::Wall, gate, nearest - p, friction, p));
+                let kind = if distance < dl {
+                    Kind::Wall
                 } else if distance < reach {
-                    boundary.insert((point.1, point.0), (Kind::Ghost, gate, nearest - p, friction, p));
-                }
+                    Kind::Ghost
+                } else {
+                    continue;
+                };
+                let offset = nearest - p;
+                boundary.insert(
+                    (point.1, point.0),
+                    BoundaryPoint {
+                        kind,
+                        gate,
+                        offset,
+                        friction,
+                        position: p,
+                    },
+                );
             }
         }
     }
@@ -105,19 +124,19 @@ pub fn generate(scene: &Scene) -> Result<InitialParticles, SetupError> {
     // Index of each wall particle by lattice point, for the ghosts' parents.
     let first_boundary = particles.positions.len();
     let mut wall_index: BTreeMap<(i64, i64), (u32, u16)> = BTreeMap::new();
-    for (n, (&(j, i), &(kind, gate, offset, friction, position))) in boundary.iter().enumerate() {
-        particles.positions.push(position);
-        particles.kinds.push(kind);
-        particles.gate_members.push(gate);
-        particles.wall_offsets.push(offset);
-        particles.wall_frictions.push(friction);
-        if kind == Kind::Wall {
-            wall_index.insert((j, i), ((first_boundary + n) as u32, gate));
+    for (n, (&(j, i), b)) in boundary.iter().enumerate() {
+        particles.positions.push(b.position);
+        particles.kinds.push(b.kind);
+        particles.gate_members.push(b.gate);
+        particles.wall_offsets.push(b.offset);
+        particles.wall_frictions.push(b.friction);
+        if b.kind == Kind::Wall {
+            wall_index.insert((j, i), ((first_boundary + n) as u32, b.gate));
         }
     }
     particles.wall_parents = (0..particles.positions.len() as u32).collect();
     let search = layers as i64 + 2;
-    for (n, (&(j, i), &(kind, gate, ..))) in boundary.iter().enumerate() {
+    for (n, (&(j, i), &BoundaryPoint { kind, gate, .. })) in boundary.iter().enumerate() {
         if kind != Kind::Ghost {
             continue;
         }
