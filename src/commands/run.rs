@@ -132,9 +132,14 @@ pub fn resume(options: ResumeOptions) -> Result<(), Failure> {
 
 /// Runs `sim` to the end time of `scene` in `folder`, with a progress bar.
 fn run_in(folder: RunFolder, scene: &Scene, sim: &mut Simulation, profile: bool) -> Result<(), Failure> {
-    Runner::new(scene)
-        .writing(Output::Folder(folder))
-        .run(sim, &mut Terminal::new(profile))?;
+    // The whole run on a worker of the pool, so that each step starts inside it: from this
+    // thread every step would hand itself to the pool and wait for it (`Simulation::step`),
+    // two context switches a step, which small scenes on one thread feel most.
+    rayon::scope(|_| {
+        Runner::new(scene)
+            .writing(Output::Folder(folder))
+            .run(sim, &mut Terminal::new(profile))
+    })?;
     Ok(())
 }
 
