@@ -2,7 +2,10 @@
 //! settling, the water stays still and the pressure is hydrostatic, p = rho g (H - y).
 //! Both tests read one settled run (the settling is nearly all of their time).
 
+mod one_thread;
+
 use glam::DVec2;
+use one_thread::on_one_thread;
 use std::sync::OnceLock;
 use talus::particles::{Kind, Kinds, Positions, Pressures, Velocities};
 use talus::{Scene, Simulation};
@@ -38,10 +41,11 @@ fn top_row(sim: &Simulation, dl: f64) -> f64 {
         + 0.5 * dl
 }
 
-/// The settled run, computed by the first test that asks for it.
+/// The settled run, computed by the first test that asks for it (on a thread of its own:
+/// `one_thread`).
 fn settled() -> &'static Settled {
     static SETTLED: OnceLock<Settled> = OnceLock::new();
-    SETTLED.get_or_init(settle_and_watch)
+    SETTLED.get_or_init(|| on_one_thread(settle_and_watch))
 }
 
 fn settle_and_watch() -> Settled {
