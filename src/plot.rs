@@ -48,6 +48,10 @@ fn draw_png(
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
+    // Flat colours and thin lines: the adaptive filter and the higher level make files
+    // several times smaller than the default settings do.
+    encoder.set_compression(png::Compression::Best);
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
     let mut writer = encoder.write_header().map_err(|e| fail(&e))?;
     writer.write_image_data(&rgb).map_err(|e| fail(&e))?;
     writer.finish().map_err(|e| fail(&e))
