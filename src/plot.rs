@@ -23,7 +23,7 @@ use std::sync::Once;
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
 /// Draws with `draw` onto a canvas of `size` pixels: its RGB bytes, row by row from the top.
-/// `draw`'s errors pass unchanged (the charts' name their file).
+/// `draw`'s errors pass unchanged: each chart names its own file in them.
 fn draw_rgb(size: (u32, u32), draw: impl FnOnce(&Area) -> Result<(), String>) -> Result<Vec<u8>, String> {
     let mut rgb = vec![0; 3 * size.0 as usize * size.1 as usize];
     {
