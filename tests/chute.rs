@@ -4,10 +4,8 @@
 //! keeps accelerating. The accuracy test runs at the shipped H / DL = 15 (about 2 minutes),
 //! the others at H / DL = 10 (about a minute) or coarser.
 
-mod one_thread;
-mod watch;
-
-use one_thread::on_one_thread;
+use crate::one_thread::on_one_thread;
+use crate::watch;
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::profiles::{layer_errors, rows, uniform_layer};
 use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Slip, Wall, WallModel};
@@ -216,9 +214,9 @@ fn layer_at_19_degrees_stays_at_rest_for_ten_seconds_at_five_spacings_deep() {
 /// The layer at 19 deg on a bed of Coulomb friction mu_w (`slip: Coulomb(friction: ..)`),
 /// with a stiff cap: below mu_s it does not shear, so where mu_w < tan theta it slides as a
 /// plug at a = g (sin theta - mu_w cos theta), and where mu_w > tan theta it sticks, as on
-/// the no-slip bed (at rest from 1 s to 2 s, as the layer on the no-slip bed). The acceleration is measured from 0.2 s to 0.4 s (after the layer has
-/// settled onto the bed); a plug: the top and bottom rows' mean speeds within 2 % of the
-/// layer's.
+/// the no-slip bed (at rest from 1 s to 2 s, as the layer on the no-slip bed). The
+/// acceleration is measured from 0.2 s to 0.4 s (after the layer has settled onto the bed);
+/// a plug: the top and bottom rows' mean speeds within 2 % of the layer's.
 #[test]
 fn layer_at_19_degrees_slides_as_a_plug_on_a_coulomb_bed() {
     on_one_thread(|| {

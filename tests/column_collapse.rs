@@ -5,9 +5,7 @@
 //! continuum simulations of Lagree, Staron & Popinet 2011 are set up. The Runout probe gives
 //! the fronts, heights and energies.
 
-mod one_thread;
-
-use one_thread::on_one_thread;
+use crate::one_thread::on_one_thread;
 use talus::analytical::{DepositBounds, steepest_slope_at_rest};
 use talus::plot::{LinePanel, Series, line_panels};
 use talus::scene::{Rheology, Slip, WallModel};

@@ -1,6 +1,7 @@
 //! The 2D water dam break (scenes/dam_break_water.ron) against the surge-front measurements
 //! of Martin & Moyce (1952), n^2 = 2: Z = z / L against T = t sqrt(2 g / L).
 
+use crate::one_thread::on_one_thread;
 use talus::particles::{ContinuityDensities, Kind, Kinds, NumberDensities};
 use talus::{Scene, Simulation};
 
@@ -21,44 +22,47 @@ struct Report {
 /// Runs the scene (at `spacing`, if given) until the surge reaches the far wall. The tank
 /// fills the domain, so the blow-up guard stops the run (and fails the test) at the first
 /// step in which a particle passes a wall's particle row, half a spacing behind its face.
+/// On a thread of its own (`one_thread`).
 fn run(spacing: Option<f64>) -> Report {
-    let mut scene = Scene::load("scenes/dam_break_water.ron".as_ref()).unwrap();
-    if let Some(dl) = spacing {
-        scene.particle_spacing = dl;
-    }
-    let column = 0.146;
-    let time_scale = (2.0 * scene.gravity.magnitude / column).sqrt();
-    let mut sim = Simulation::new(&scene).unwrap();
-    let n0 = sim.parameters().lattice.n0;
-    let mut report = Report {
-        front_errors: Vec::new(),
-        worst_compression: 0.0,
-    };
-    // The far wall stands at Z = 4: compare only while the surge is on the floor.
-    for (t_exp, z_exp) in martin_moyce().into_iter().filter(|p| p.1 < 3.9) {
-        sim.run_until(t_exp / time_scale).unwrap();
-        let kinds = sim.column::<Kinds>().unwrap();
-        let summation = sim.column::<NumberDensities>().unwrap();
-        let densities = sim.column::<ContinuityDensities>().unwrap_or(summation);
-        let front = talus::reference::front_position(&sim);
-        let (mut compression, mut packing): (f64, f64) = (0.0, 0.0);
-        for i in (0..kinds.len()).filter(|&i| kinds[i] == Kind::Material) {
-            compression = compression.max(densities[i] / n0 - 1.0);
-            packing = packing.max(summation[i] / n0 - 1.0);
+    on_one_thread(|| {
+        let mut scene = Scene::load("scenes/dam_break_water.ron".as_ref()).unwrap();
+        if let Some(dl) = spacing {
+            scene.particle_spacing = dl;
         }
-        let error = (front / column - z_exp) / z_exp;
-        // With the continuity density, n* says how closely the particles pack.
-        println!(
-            "T = {t_exp:.3}: Z = {:.3} (experiment {z_exp:.3}), error {:+.1} %, compression {:.2} %, n*/n0 - 1 up to {:.2} %",
-            front / column,
-            100.0 * error,
-            100.0 * compression,
-            100.0 * packing
-        );
-        report.front_errors.push(error);
-        report.worst_compression = report.worst_compression.max(compression);
-    }
-    report
+        let column = 0.146;
+        let time_scale = (2.0 * scene.gravity.magnitude / column).sqrt();
+        let mut sim = Simulation::new(&scene).unwrap();
+        let n0 = sim.parameters().lattice.n0;
+        let mut report = Report {
+            front_errors: Vec::new(),
+            worst_compression: 0.0,
+        };
+        // The far wall stands at Z = 4: compare only while the surge is on the floor.
+        for (t_exp, z_exp) in martin_moyce().into_iter().filter(|p| p.1 < 3.9) {
+            sim.run_until(t_exp / time_scale).unwrap();
+            let kinds = sim.column::<Kinds>().unwrap();
+            let summation = sim.column::<NumberDensities>().unwrap();
+            let densities = sim.column::<ContinuityDensities>().unwrap_or(summation);
+            let front = talus::reference::front_position(&sim);
+            let (mut compression, mut packing): (f64, f64) = (0.0, 0.0);
+            for i in (0..kinds.len()).filter(|&i| kinds[i] == Kind::Material) {
+                compression = compression.max(densities[i] / n0 - 1.0);
+                packing = packing.max(summation[i] / n0 - 1.0);
+            }
+            let error = (front / column - z_exp) / z_exp;
+            // With the continuity density, n* says how closely the particles pack.
+            println!(
+                "T = {t_exp:.3}: Z = {:.3} (experiment {z_exp:.3}), error {:+.1} %, compression {:.2} %, n*/n0 - 1 up to {:.2} %",
+                front / column,
+                100.0 * error,
+                100.0 * compression,
+                100.0 * packing
+            );
+            report.front_errors.push(error);
+            report.worst_compression = report.worst_compression.max(compression);
+        }
+        report
+    })
 }
 
 #[test]

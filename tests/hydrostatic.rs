@@ -1,12 +1,9 @@
 //! A water column at rest in a tank (scenes/hydrostatic_water.ron): after the damped
 //! settling, the water stays still and the pressure is hydrostatic, p = rho g (H - y).
-//! Both tests read one settled run (the settling is nearly all of their time).
+//! One test checks both on one settled run: the settling is nearly all of its time.
 
-mod one_thread;
-
+use crate::one_thread::on_one_thread;
 use glam::DVec2;
-use one_thread::on_one_thread;
-use std::sync::OnceLock;
 use talus::particles::{Kind, Kinds, Positions, Pressures, Velocities};
 use talus::{Scene, Simulation};
 
@@ -39,13 +36,6 @@ fn top_row(sim: &Simulation, dl: f64) -> f64 {
         .map(|p| p.y)
         .fold(f64::MIN, f64::max)
         + 0.5 * dl
-}
-
-/// The settled run, computed by the first test that asks for it (on a thread of its own:
-/// `one_thread`).
-fn settled() -> &'static Settled {
-    static SETTLED: OnceLock<Settled> = OnceLock::new();
-    SETTLED.get_or_init(|| on_one_thread(settle_and_watch))
 }
 
 fn settle_and_watch() -> Settled {
@@ -88,8 +78,14 @@ fn settle_and_watch() -> Settled {
 }
 
 #[test]
-fn water_column_stays_at_rest_after_settling() {
-    let s = settled();
+fn a_settled_column_stays_at_rest_with_a_hydrostatic_pressure() {
+    // On a thread of its own: `one_thread`.
+    let s = on_one_thread(settle_and_watch);
+    stays_at_rest(&s);
+    pressure_is_hydrostatic_below_three_spacings(&s);
+}
+
+fn stays_at_rest(s: &Settled) {
     println!(
         "max speed after settling {:.3e} m/s (bound {:.3e}), max kinetic energy {:.2e} J/m, surface drift {:.2e} m",
         s.worst_speed, s.speed_bound, s.worst_kinetic_energy, s.drift
@@ -106,9 +102,7 @@ fn water_column_stays_at_rest_after_settling() {
     );
 }
 
-#[test]
-fn pressure_is_hydrostatic_below_three_spacings() {
-    let s = settled();
+fn pressure_is_hydrostatic_below_three_spacings(s: &Settled) {
     let (rho, g, dl) = (
         s.scene.material.density,
         s.scene.gravity.magnitude,

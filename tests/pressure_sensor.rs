@@ -2,6 +2,7 @@
 //! hydrostatic p = rho g (H - y); above the water it reads 0; it reads at t = 0 and at the
 //! first step at or after each multiple of its interval.
 
+use crate::one_thread::on_one_thread;
 use std::sync::OnceLock;
 use talus::particles::{Kind, Kinds, Positions};
 use talus::systems::output::pressure_sensor::PressureSensor;
@@ -42,18 +43,21 @@ struct Run {
     surface: f64,
 }
 
-/// The run, computed by the first test that asks for it.
+/// The run, computed by the first test that asks for it (on a thread of its own:
+/// `one_thread`; the others wait for it).
 fn run() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
     RUN.get_or_init(|| {
-        let scene = Scene::parse("pressure_sensor.ron".as_ref(), SCENE).unwrap();
-        let mut sim = Simulation::new(&scene).unwrap();
-        sim.run_until(scene.end_time).unwrap();
-        Run {
-            surface: surface(&sim, scene.particle_spacing),
-            sensors: sim.probes::<PressureSensor>().to_vec(),
-            scene,
-        }
+        on_one_thread(|| {
+            let scene = Scene::parse("pressure_sensor.ron".as_ref(), SCENE).unwrap();
+            let mut sim = Simulation::new(&scene).unwrap();
+            sim.run_until(scene.end_time).unwrap();
+            Run {
+                surface: surface(&sim, scene.particle_spacing),
+                sensors: sim.probes::<PressureSensor>().to_vec(),
+                scene,
+            }
+        })
     })
 }
 

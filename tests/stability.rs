@@ -8,13 +8,10 @@
 //! wall take the c0 that keeps that under 1 %, not the default 10 U_max (docs/physics.md,
 //! "Equation of state").
 
-mod one_thread;
-mod watch;
-
-use one_thread::on_one_thread;
+use crate::one_thread::on_one_thread;
+use crate::watch::{self, assert_weakly_compressible};
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::{Scene, Simulation};
-use watch::assert_weakly_compressible;
 
 /// What a watched run saw.
 #[derive(Debug)]

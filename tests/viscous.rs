@@ -13,8 +13,7 @@ use talus::scene::{Slip, Wall};
 use talus::systems::motion::viscous_solve::{MAX_NO_SLIP_FACTOR, ViscousSolveStats};
 use talus::{Scene, Simulation};
 
-mod common;
-use common::{DENSITY, HEIGHT, SOUND_SPEED, channel, gravity_x, l2_error};
+use crate::common::{DENSITY, HEIGHT, SOUND_SPEED, channel, gravity_x, l2_error};
 
 /// eta (Pa s): nu = 0.015 m^2/s, so h^2 / nu = 0.027 s.
 const VISCOSITY: f64 = 15.0;

@@ -20,8 +20,7 @@ use talus::systems::stress::ShearRateLaw;
 use talus::systems::stress::herschel_bulkley1926_papanastasiou::HerschelBulkley;
 use talus::systems::stress::papanastasiou1987_bingham::Bingham;
 
-mod common;
-use common::{DENSITY, HEIGHT, channel, gravity_x, l2_error};
+use crate::common::{DENSITY, HEIGHT, channel, gravity_x, l2_error};
 
 /// tau_y (Pa): G h / 2 = rho g_x h / 2 = 150 Pa at the walls, so the plug is the middle half
 /// of the channel, s0 = h / 4.
