@@ -14,7 +14,15 @@ fn git(args: &[&str]) -> Option<String> {
 
 fn main() {
     let commit = match git(&["rev-parse", "HEAD"]) {
-        Some(commit) => match git(&["status", "--porcelain", "--untracked-files=no"]) {
+        // Without optional locks git status does not rewrite the index (a refresh of its
+        // stat data after an edit), which would make the next cargo command see a changed
+        // index below and build talus again.
+        Some(commit) => match git(&[
+            "--no-optional-locks",
+            "status",
+            "--porcelain",
+            "--untracked-files=no",
+        ]) {
             Some(changes) if !changes.is_empty() => format!("{commit}-dirty"),
             _ => commit,
         },
