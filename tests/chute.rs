@@ -1,8 +1,8 @@
 //! The mu(I) layer on a rough slope, periodic along it (scenes/chute_periodic.ron; thesis
 //! case 1 in its clean form, docs/physics.md "Analytical solutions"): at 24.5 deg it reaches
 //! Bagnold's steady profile, below mu_s (19 deg) it stays at rest, above mu_2 (35 deg) it
-//! keeps accelerating. The accuracy test runs at the shipped H / DL = 15 (about 2 minutes),
-//! the others at H / DL = 10 (about a minute) or coarser.
+//! keeps accelerating. The accuracy test runs at the shipped H / DL = 15, the others at
+//! H / DL = 10 or coarser (docs/performance.md, "The test suite", gives their times).
 
 use crate::one_thread::on_one_thread;
 use crate::watch;
