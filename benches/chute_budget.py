@@ -14,30 +14,45 @@ off tan theta, and Bagnold's speed with it (docs/physics.md, "Analytical solutio
 Usage (numpy required, e.g. `python3 -m venv .venv && .venv/bin/pip install numpy`):
     talus run scenes/chute_periodic.ron --out out/chute
     talus export out/chute/recording.mcap --to csv --frames --out out/chute/frames
-    python3 benches/chute_budget.py out/chute/frames --spacing 0.0019333333333333333 \
-        --period 0.030933333333333334 --first 60 --last 80
+    python3 benches/chute_budget.py out/chute --first 60 --last 80
 
-The defaults are those of `scenes/chute_periodic.ron` (the glass beads at 24.5 deg, r_e = 4 DL).
+The run's resolved scene (`out/chute/scene.ron`) gives the period, the slope and the material;
+`talus check` on it gives DL, r_e, n0 and lambda, so the operators are the run's own.
 """
 
 import argparse
 import math
+import re
+import subprocess
 
 import numpy as np
 
 
-def lattice_constants(dl, re):
-    """n0 and lambda of the square lattice (src/kernel.rs)."""
-    reach = int(math.ceil(re / dl))
-    n0 = moment = 0.0
-    for i in range(-reach, reach + 1):
-        for j in range(-reach, reach + 1):
-            if i or j:
-                r = dl * math.hypot(i, j)
-                w = max(1.0 - r / re, 0.0) ** 3
-                n0 += w
-                moment += r * r * w
-    return n0, moment / n0
+def number(text, pattern):
+    """The first number after `pattern` in `text`."""
+    found = re.search(pattern + r"\s*([-+0-9.eE]+)", text)
+    if not found:
+        raise SystemExit(f"no {pattern!r} in the scene or in `talus check`")
+    return float(found.group(1))
+
+
+def run_constants(run, talus):
+    """What the budget needs of the run: its scene's parameters and its lattice constants."""
+    scene = open(f"{run}/scene.ron").read()
+    check = subprocess.run([talus, "check", f"{run}/scene.ron"], capture_output=True, text=True, check=True).stdout
+    domain = re.search(r"domain: \(\s*min: \(([^,]+), [^)]+\),\s*max: \(([^,]+),", scene)
+    return dict(
+        period=float(domain.group(2)) - float(domain.group(1)),
+        slope=math.radians(number(scene, r"slope_deg:")),
+        g=number(scene, r"gravity: \(\s*magnitude:"),
+        density=number(scene, r"material: \(\s*density:"),
+        solid_fraction=number(scene, r"solid_fraction:"),
+        grain=number(scene, r"grain_diameter:"),
+        dl=number(check, r"DL ="),
+        re=number(check, r"r_e ="),
+        n0=number(check, r"n0 ="),
+        lam=number(check, r"lambda ="),
+    )
 
 
 def frame(folder, k):
@@ -47,18 +62,17 @@ def frame(folder, k):
 
 
 def planes(args):
-    dl, lx = args.spacing, args.period
-    re = args.support_ratio * dl
-    n0, lam = lattice_constants(dl, re)
-    laplacian = 4.0 / (lam * n0)
-    theta = math.radians(args.slope)
-    rho, grain_density = args.density, args.density / args.solid_fraction
+    c = run_constants(args.run, args.talus)
+    dl, lx, re, n0 = c["dl"], c["period"], c["re"], c["n0"]
+    laplacian = 4.0 / (c["lam"] * n0)
+    theta = c["slope"]
+    rho, grain_density = c["density"], c["density"] / c["solid_fraction"]
     rows = {}
     for k in range(args.first, args.last + 1):
-        x, y, speed, p, kind, mu, inertial = frame(args.frames, k)
+        x, y, speed, p, kind, mu, inertial = frame(f"{args.run}/frames", k)
         material = kind == 0
         shearing = material & (inertial > 0) & (p > 0)
-        rate = np.where(shearing, inertial * np.sqrt(np.maximum(p, 0.0) / grain_density) / args.grain, 0.0)
+        rate = np.where(shearing, inertial * np.sqrt(np.maximum(p, 0.0) / grain_density) / c["grain"], 0.0)
         eta = np.where(rate > 0, mu * p / np.where(rate > 0, rate, 1.0), 0.0)
         u = np.where(material, speed, 0.0)
         depth = y[material].max()
@@ -79,7 +93,7 @@ def planes(args):
                 viscous += np.sum(laplacian * 0.5 * (eta[i] + eta[j]) * (u[j] - u[i]) * w)
                 pressure -= np.sum((2.0 / n0) * (p[i] + p[j]) * dx[near] / r2[near] * w)
             mass_above = rho * dl * dl * np.sum(material & (y >= yc)) / lx
-            shear_load, normal_load = mass_above * 9.81 * math.sin(theta), mass_above * 9.81 * math.cos(theta)
+            shear_load, normal_load = mass_above * c["g"] * math.sin(theta), mass_above * c["g"] * math.cos(theta)
             beside = material & (np.abs(y - yc) < dl)
             local = np.mean(eta[beside] * rate[beside])
             key = round(yc / depth, 2)
@@ -97,16 +111,10 @@ def planes(args):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("frames", help="folder of `talus export --frames`")
-    parser.add_argument("--spacing", type=float, default=0.0019333333333333333, help="DL (m)")
-    parser.add_argument("--period", type=float, default=0.030933333333333334, help="the x period (m)")
+    parser.add_argument("run", help="the run's folder: its scene.ron, and frames/ of `talus export --frames`")
     parser.add_argument("--first", type=int, required=True, help="first frame")
     parser.add_argument("--last", type=int, required=True, help="last frame")
-    parser.add_argument("--support-ratio", type=float, default=4.0, help="r_e / DL")
-    parser.add_argument("--slope", type=float, default=24.5, help="theta (deg)")
-    parser.add_argument("--density", type=float, default=1500.0, help="bulk density (kg/m^3)")
-    parser.add_argument("--solid-fraction", type=float, default=0.6)
-    parser.add_argument("--grain", type=float, default=0.002, help="grain diameter d (m)")
+    parser.add_argument("--talus", default="target/release/talus", help="the talus binary")
     args = parser.parse_args()
     print("| y/H | viscous stress / weight | pressure's shear / weight | eta eps / weight | K_op | p / normal load | mu / tan theta |")
     print("|---|---|---|---|---|---|---|")
