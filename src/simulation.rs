@@ -10,6 +10,7 @@ use crate::schedule::{Assembly, Stage, StageTimings, StepSchedule};
 use crate::setup::{SetupError, generate};
 use crate::state::StateRegistry;
 use crate::systems::boundaries::BoundarySettings;
+use crate::systems::motion::viscous_solve::ViscousSolveStats;
 use crate::systems::output::{ProbeRegistry, ProbeState, Probes};
 use crate::systems::{boundaries, motion, neighbours, output, output::record, pressure, time};
 use bevy_ecs::prelude::*;
@@ -310,6 +311,11 @@ impl Simulation {
         self.world
             .get_resource::<Probes<T>>()
             .map_or(&[], |p| p.0.as_slice())
+    }
+
+    /// The implicit viscous solves' statistics (none with an explicit viscous term).
+    pub fn viscous_solve_stats(&self) -> Option<&ViscousSolveStats> {
+        self.world.get_resource()
     }
 
     /// Material particles removed so far for leaving the domain (0 with `domain.leave: Stop`).

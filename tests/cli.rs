@@ -237,8 +237,30 @@ fn a_run_cut_short_by_until_writes_the_declared_scene_and_resumes_further() {
     );
     let check = talus(&["check", out.join("scene.ron").to_str().unwrap()]);
     assert!(check.status.success(), "{}", text(&check.stderr));
-    let resumed = talus(&["resume", out_arg, "--until", "0.03"]);
+    let resumed = talus(&["resume", out_arg, "--until", "0.03", "--profile"]);
     assert!(resumed.status.success(), "{}", text(&resumed.stderr));
+    // The profile counts the resumed steps; the implicit solves' statistics, checkpointed,
+    // count the whole run's.
+    let log = text(&resumed.stderr) + &text(&resumed.stdout);
+    let number_before = |marker: &str| -> f64 {
+        let line = log
+            .lines()
+            .find(|l| l.contains(marker))
+            .unwrap_or_else(|| panic!("no {marker:?} in {log}"));
+        let head = &line[..line.find(marker).unwrap()];
+        head.split([' ', ':'])
+            .filter(|w| !w.is_empty())
+            .next_back()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (resumed_steps, solves) = (number_before(" steps to t"), number_before(" solves,"));
+    let iterations = number_before(" CG iterations a solve");
+    assert!(
+        solves > resumed_steps && (1.0..=200.0).contains(&iterations),
+        "{solves} solves, {iterations} CG iterations a solve, {resumed_steps} steps resumed"
+    );
     let summary = talus::recording::inspect(&out.join("recording.mcap")).unwrap();
     assert!(
         (summary.end_time - 0.03).abs() < 1e-6,

@@ -130,5 +130,13 @@ fn profile_table(sim: &Simulation) -> String {
             row.ns_per_particle_step
         );
     }
+    if let Some(stats) = sim.viscous_solve_stats().filter(|s| s.solves > 0) {
+        table += &format!(
+            "implicit viscous solve: {} solves, {:.1} CG iterations a solve, {} unconverged\n",
+            stats.solves,
+            stats.total_iterations as f64 / stats.solves as f64,
+            stats.unconverged
+        );
+    }
     table
 }
