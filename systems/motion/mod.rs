@@ -177,7 +177,8 @@ pub enum ViscousTerm {
     /// conjugate gradients (`systems/motion/viscous_solve.rs`): no viscous time-step limit.
     Implicit {
         /// CG stops once the residual is below this fraction of the right-hand side
-        /// (relative, both velocity components together), in (0, 1). Default: 1e-6.
+        /// (relative, both velocity components together), in (0, 1). Default: 1e-4, which
+        /// halves the iterations of 1e-6 and keeps every band of `talus validate` it met.
         #[serde(default = "default_tolerance")]
         tolerance: f64,
         /// CG stops after this many iterations, converged or not (a warning says so once),
@@ -207,7 +208,7 @@ impl ViscousTerm {
 }
 
 fn default_tolerance() -> f64 {
-    1e-6
+    1e-4
 }
 
 fn default_max_iterations() -> u32 {
