@@ -10,6 +10,7 @@ use talus::parameters::TimeStepLimit;
 use talus::particles::Velocities;
 use talus::recording::{Recorder, read_scalars};
 use talus::scene::{Slip, Wall};
+use talus::systems::motion::ViscousTerm;
 use talus::systems::motion::viscous_solve::{MAX_NO_SLIP_FACTOR, ViscousSolveStats};
 use talus::{Scene, Simulation};
 
@@ -297,7 +298,17 @@ fn the_scalars_carry_the_solves_iterations_and_residual() {
     // JSON keeps about 16 significant digits.
     let residual = last.viscous_residual.unwrap();
     assert!((residual - stats.residual).abs() <= 1e-14 * stats.residual);
-    assert!(stats.iterations > 1 && stats.residual <= 1e-6);
+    let ViscousTerm::Implicit { tolerance, .. } =
+        poiseuille(20, "Implicit()", "Adaptive", 0.02).solver.viscous_term
+    else {
+        unreachable!("the scene's term is implicit")
+    };
+    assert!(
+        stats.iterations > 1 && stats.residual <= tolerance,
+        "{} iterations, residual {:.2e} (tolerance {tolerance:.0e})",
+        stats.iterations,
+        stats.residual
+    );
     let (explicit, none) = &recorded[1];
     assert!(none.is_none());
     assert!(
