@@ -249,8 +249,7 @@ fn a_run_cut_short_by_until_writes_the_declared_scene_and_resumes_further() {
             .unwrap_or_else(|| panic!("no {marker:?} in {log}"));
         let head = &line[..line.find(marker).unwrap()];
         head.split([' ', ':'])
-            .filter(|w| !w.is_empty())
-            .next_back()
+            .rfind(|w| !w.is_empty())
             .unwrap()
             .parse()
             .unwrap()
