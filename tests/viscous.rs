@@ -10,8 +10,7 @@ use talus::parameters::TimeStepLimit;
 use talus::particles::Velocities;
 use talus::recording::{Recorder, read_scalars};
 use talus::scene::{Slip, Wall};
-use talus::systems::motion::ViscousTerm;
-use talus::systems::motion::viscous_solve::{MAX_NO_SLIP_FACTOR, ViscousSolveStats};
+use talus::systems::motion::viscous_solve::{MAX_NO_SLIP_FACTOR, ViscousSolveStats, ViscousSolver};
 use talus::{Scene, Simulation};
 
 use crate::common::{DENSITY, HEIGHT, SOUND_SPEED, channel, gravity_x, l2_error};
@@ -287,29 +286,25 @@ fn the_scalars_carry_the_solves_iterations_and_residual() {
         recorded.push((
             read_scalars(&path).unwrap(),
             sim.world.get_resource::<ViscousSolveStats>().copied(),
+            sim.world.get_resource::<ViscousSolver>().map(|s| s.tolerance),
         ));
     }
     std::fs::remove_file(&path).unwrap();
-    let (implicit, stats) = &recorded[0];
+    let (implicit, stats, tolerance) = &recorded[0];
     let last = implicit.last().unwrap();
-    let stats = stats.unwrap();
+    let (stats, tolerance) = (stats.unwrap(), tolerance.unwrap());
     assert_eq!(implicit.len(), 3);
     assert_eq!(last.viscous_iterations, Some(stats.iterations));
     // JSON keeps about 16 significant digits.
     let residual = last.viscous_residual.unwrap();
     assert!((residual - stats.residual).abs() <= 1e-14 * stats.residual);
-    let ViscousTerm::Implicit { tolerance, .. } =
-        poiseuille(20, "Implicit()", "Adaptive", 0.02).solver.viscous_term
-    else {
-        unreachable!("the scene's term is implicit")
-    };
     assert!(
         stats.iterations > 1 && stats.residual <= tolerance,
         "{} iterations, residual {:.2e} (tolerance {tolerance:.0e})",
         stats.iterations,
         stats.residual
     );
-    let (explicit, none) = &recorded[1];
+    let (explicit, none, _) = &recorded[1];
     assert!(none.is_none());
     assert!(
         explicit
