@@ -219,20 +219,20 @@ fn layer_at_19_degrees_stays_at_rest_for_ten_seconds_at_five_spacings_deep() {
 /// a plug: the top and bottom rows' mean speeds within 2 % of the layer's.
 #[test]
 fn layer_at_19_degrees_slides_as_a_plug_on_a_coulomb_bed() {
-    on_one_thread(|| {
-        let theta = 19f64.to_radians();
-        let on_bed = |friction: f64, end_time: f64| {
-            let mut scene = regularised(
-                chute(19.0, 10.0, 0.2, end_time),
-                MuIRegularisation::Reference,
-                Some(1e5),
-            );
-            let Wall::Polyline { slip, .. } = &mut scene.walls[0] else {
-                unreachable!("the chute's bed is a polyline")
-            };
-            *slip = Slip::Coulomb { friction };
-            scene
+    let theta = 19f64.to_radians();
+    let on_bed = |friction: f64, end_time: f64| {
+        let mut scene = regularised(
+            chute(19.0, 10.0, 0.2, end_time),
+            MuIRegularisation::Reference,
+            Some(1e5),
+        );
+        let Wall::Polyline { slip, .. } = &mut scene.walls[0] else {
+            unreachable!("the chute's bed is a polyline")
         };
+        *slip = Slip::Coulomb { friction };
+        scene
+    };
+    on_one_thread(|| {
         for friction in [0.1, 0.25] {
             let scene = on_bed(friction, 0.4);
             let mut sim = Simulation::new(&scene).unwrap();
@@ -257,14 +257,15 @@ fn layer_at_19_degrees_slides_as_a_plug_on_a_coulomb_bed() {
                 "mu_w = {friction}: not a plug: bottom row {bottom:.4}, top row {top:.4} m/s"
             );
         }
-        let scene = on_bed(0.5, 2.0);
-        let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
-        println!("mu_w = 0.5: worst speed from 1 s to 2 s {worst:.2e} m/s; the cap's creep {creep:.2e} m/s");
-        assert!(
-            worst < 1.5 * creep,
-            "mu_w = 0.5: the layer moves at {worst:.2e} m/s"
-        );
-    })
+    });
+    // On one thread of its own (`worst_speed_after_one_second`).
+    let scene = on_bed(0.5, 2.0);
+    let (worst, creep) = (worst_speed_after_one_second(&scene), cap_creep(&scene));
+    println!("mu_w = 0.5: worst speed from 1 s to 2 s {worst:.2e} m/s; the cap's creep {creep:.2e} m/s");
+    assert!(
+        worst < 1.5 * creep,
+        "mu_w = 0.5: the layer moves at {worst:.2e} m/s"
+    );
 }
 
 /// Mean speeds (m/s) of the material particles in the lowest and the highest row.
