@@ -12,9 +12,20 @@ use crate::plot::{Colours, ParticlePlot, render_particles};
 use crate::recording::{self, PointFrame, Scalars};
 use crate::scene::{Rheology, Scene};
 use glam::DVec2;
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use vtkio::model::{Attribute, Attributes, ByteOrder, DataSet, PolyDataPiece, Version, VertexNumbers, Vtk};
+
+/// A CSV field as RFC 4180 writes it: quoted, its quotes doubled, where it holds a comma, a
+/// quote or a line break (a validation metric's name, a study's scene value).
+pub fn csv_field(text: &str) -> Cow<'_, str> {
+    if text.contains([',', '"', '\n', '\r']) {
+        Cow::Owned(format!("\"{}\"", text.replace('"', "\"\"")))
+    } else {
+        Cow::Borrowed(text)
+    }
+}
 
 /// The unit of each point field in CSV headers (`x_m`) and plot labels (`x (m)`); none for a
 /// number without dimension.
@@ -469,4 +480,16 @@ fn render_frames(
         Ok(())
     })?;
     Ok(written.into_iter().flatten().collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csv_field;
+
+    #[test]
+    fn csv_fields_are_quoted_only_where_they_must_be() {
+        assert_eq!(csv_field("0.0146"), "0.0146");
+        assert_eq!(csv_field("layer pressure, worst"), "\"layer pressure, worst\"");
+        assert_eq!(csv_field(r#"{"Fixed":1.0}"#), r#""{""Fixed"":1.0}""#);
+    }
 }

@@ -4,6 +4,7 @@
 //! reference (src/reference.rs), and the table of error against wall time is written as CSV,
 //! Markdown and a log-log PNG, with each run's probe files in a folder of its own.
 
+use crate::export::csv_field;
 use crate::reference::{Measure, run_and_measure};
 use crate::runner::{Output, Runner};
 use crate::scene::Scene;
@@ -154,20 +155,20 @@ pub fn csv(runs: &[StudyRun]) -> String {
     };
     let mut out = String::new();
     for o in &first.overrides {
-        let _ = write!(out, "{},", o.split_once('=').map_or(o.as_str(), |(p, _)| p));
+        let _ = write!(
+            out,
+            "{},",
+            csv_field(o.split_once('=').map_or(o.as_str(), |(p, _)| p))
+        );
     }
     out += "particles,steps,wall_time_s";
     for m in &first.measures {
-        let _ = write!(out, ",{}", m.name.replace(' ', "_"));
+        let _ = write!(out, ",{}", csv_field(&m.name.replace(' ', "_")));
     }
     out.push('\n');
     for run in runs {
         for o in &run.overrides {
-            let _ = write!(
-                out,
-                "\"{}\",",
-                o.split_once('=').map_or("", |(_, v)| v).replace('"', "\"\"")
-            );
+            let _ = write!(out, "{},", csv_field(o.split_once('=').map_or("", |(_, v)| v)));
         }
         let _ = write!(out, "{},{},{:.3}", run.particles, run.steps, run.wall_seconds);
         for m in &run.measures {

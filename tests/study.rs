@@ -77,7 +77,8 @@ fn a_dam_break_study_measures_each_run_against_martin_and_moyce() {
         "particle_spacing,particles,steps,wall_time_s,front_error_max,front_error_mean"
     );
     assert_eq!(lines.len(), 3);
-    assert!(lines[1].starts_with("\"0.0146\","));
+    // A plain value is written unquoted (`export::csv_field`).
+    assert!(lines[1].starts_with("0.0146,"), "{}", lines[1]);
     let report = markdown(&scene.name, &runs);
     assert!(report.contains("| particle_spacing=0.01168 |"), "{report}");
 }

@@ -114,6 +114,24 @@ fn the_report_shows_every_case_with_its_plots_and_table() {
         .map(|r| r.measured.as_ref().unwrap().metrics.len())
         .sum();
     assert_eq!(rows, metrics, "results.csv has a row per metric");
+    // Metric names hold commas ("layer pressure, worst"): each row must still have the
+    // header's fields, read as RFC 4180 reads them.
+    let fields = |line: &str| {
+        1 + line
+            .split('"')
+            .step_by(2)
+            .map(|s| s.matches(',').count())
+            .sum::<usize>()
+    };
+    let header = fields(csv.lines().next().unwrap());
+    for line in csv.lines().skip(1) {
+        assert_eq!(
+            fields(line),
+            header,
+            "results.csv row of {} fields: {line}",
+            fields(line)
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

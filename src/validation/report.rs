@@ -4,6 +4,7 @@
 //! the same numbers. The images go to a folder named as the report without `.md`.
 
 use super::{Band, Case, Convergence, Metric, Run, Tier, convergence_checks};
+use crate::export::csv_field;
 use crate::plot::{LinePanel, Series, error_against_time, line_panels};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -357,7 +358,7 @@ fn results_csv(runs: &[Run]) -> String {
                 run.case,
                 run.resolution,
                 run.spacing,
-                metric.name,
+                csv_field(&metric.name),
                 metric.value,
                 m + w + g,
                 run.steps,
