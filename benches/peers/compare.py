@@ -78,12 +78,6 @@ def read_csv(path):
     return dict(zip(lines[0].split(","), values.T))
 
 
-def talus_csv(out, name, columns):
-    """Columns of a probe's CSV file of Talus's run, by number."""
-    table = list(read_csv(out / f"talus/{name}.csv").values())
-    return np.column_stack([table[c] for c in columns])
-
-
 def pct(a, b):
     return f"{100 * (a - b) / b:+.1f} %"
 
@@ -119,10 +113,11 @@ def martin_moyce(out):
         # dx / 2 beyond its last particle: the front from the wall is the last particle's x.
         pysph_Z.append(data["arrays"]["fluid"].get("x").max() / PYSPH_L)
     talus_cost = talus_run(out)
-    rows = talus_csv(out, "runout", (0, 2))
-    talus_T = rows[:, 0] * np.sqrt(2 * G / TALUS_L)
-    talus_Z = rows[:, 1] / TALUS_L  # the extreme particle + DL / 2, from the wall at x = 0
-    exp_T, exp_Z = np.loadtxt(EXPERIMENT, delimiter=",", comments="#", skiprows=4, unpack=True)
+    runout = read_csv(out / "talus/runout.csv")
+    talus_T = runout["t_s"] * np.sqrt(2 * G / TALUS_L)
+    talus_Z = runout["right_front_m"] / TALUS_L  # the extreme particle + DL / 2, from the wall at x = 0
+    experiment = read_csv(EXPERIMENT)
+    exp_T, exp_Z = experiment["T"], experiment["Z"]
     t_end = min(pysph_T[-1], talus_T[-1])
 
     lines = [
@@ -206,10 +201,10 @@ def marrone(out):
     rho_g_h = 1000.0 * G * MARRONE_H
     ref = read_csv(TRIXI)
     pysph_t, pysph_front, pysph_p = pysph_marrone(files, MARRONE_DX)
-    rows = talus_csv(out, "front", (0, 2))
+    front = read_csv(out / "talus/front.csv")
     # The probe's front is the extreme particle + DL / 2; the reference's its centre.
-    talus_t, talus_front = rows[:, 0], rows[:, 1] - 0.5 * MARRONE_DX
-    talus_p = {name: talus_csv(out, name, (0, 1)) for name in SENSORS}
+    talus_t, talus_front = front["t_s"], front["right_front_m"] - 0.5 * MARRONE_DX
+    talus_p = {name: read_csv(out / f"talus/{name}.csv") for name in SENSORS}
 
     def worst_front(t, front):
         at = ref["t_star"] <= FRONT_UNTIL
@@ -243,7 +238,7 @@ def marrone(out):
     for name in SENSORS:
         ref_t, ref_p = ref["t_star"], ref[f"{name}_Pa"] / rho_g_h
         tp, pp = t_star(pysph_t), pysph_p[name] / rho_g_h
-        tt, pt = t_star(talus_p[name][:, 0]), talus_p[name][:, 1] / rho_g_h
+        tt, pt = t_star(talus_p[name]["time_s"]), talus_p[name]["pressure_Pa"] / rho_g_h
         (pd, pk), (td, tk) = pressure_metrics(tp, pp, ref_t, ref_p), pressure_metrics(tt, pt, ref_t, ref_p)
         lines += [
             f"| {name} mean \\|difference\\| / mean | within 15 % | {100 * pd:.2f} % | {100 * td:.2f} % |",
