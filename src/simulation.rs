@@ -74,6 +74,7 @@ impl Simulation {
         neighbours::install(a, solver.reorder_every, scene.ghost_layers());
         scene.material.rheology.install(a);
         boundaries::wall_friction::install(a);
+        boundaries::contact_friction::install(a, &scene.material.rheology, solver.contact_friction);
         time::install(a);
         motion::install_predictor(a, &solver.viscous_term, solver.pressure_splitting);
         pressure::install(a, &solver.density, solver.walls);

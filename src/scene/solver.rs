@@ -1,6 +1,7 @@
 //! The numerical settings of the WC-MPS solver.
 
 use super::defaults;
+pub use crate::systems::boundaries::contact_friction::ContactFriction;
 pub use crate::systems::motion::collision::Collision;
 pub use crate::systems::motion::corrector::PressureGradient;
 pub use crate::systems::motion::settling::Settling;
@@ -68,6 +69,10 @@ pub struct Solver {
     /// Which stress the viscous operator takes the divergence of. Default: `Laplacian`.
     #[serde(default)]
     pub stress_divergence: StressDivergence,
+    /// Whether grains touching a no-slip wall slide on it with at least mu_s times their
+    /// weight (`systems/boundaries/contact_friction.rs`). Default: `Weight`.
+    #[serde(default)]
+    pub contact_friction: ContactFriction,
 }
 
 impl Default for Solver {

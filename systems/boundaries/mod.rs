@@ -1,4 +1,5 @@
-//! Moving, removed, open and periodic boundaries.
+//! Moving, removed, open and periodic boundaries, and the walls' friction.
+pub mod contact_friction;
 pub mod departures;
 pub mod gates;
 pub mod outlet;

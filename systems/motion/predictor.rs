@@ -10,7 +10,9 @@
 //! velocity extrapolated through the wall (no slip). Only material particles move.
 //!
 //! `predict` takes the stress term at u^k (forward Euler); `predict_implicit` at u*
-//! (backward Euler, solved in `viscous_solve.rs`), from the same operator.
+//! (backward Euler, solved in `viscous_solve.rs`), from the same operator. Where grains
+//! touch a rough wall, both then add the contact friction that the wall pairs lack
+//! (`systems/boundaries/contact_friction.rs`).
 
 use super::viscous_solve::{
     self, ViscousOperator, ViscousScratch, ViscousSolveStats, ViscousSolver, WallFriction,
@@ -23,6 +25,7 @@ use crate::particles::{
     Accelerations, Kind, Kinds, Positions, PressureAccelerations, Velocities, Viscosities, WallFrictions,
     WallGrips, WallOffsets,
 };
+use crate::systems::boundaries::contact_friction::{ContactDeficits, apply_contact_friction};
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
@@ -47,7 +50,7 @@ pub fn predict(
     mut velocities: ResMut<Velocities>,
     mut positions: ResMut<Positions>,
     mut scratch: Local<StressScratch>,
-    mut pair_sums: ResMut<PairSumBuffer>,
+    (mut pair_sums, contacts): (ResMut<PairSumBuffer>, Option<Res<ContactDeficits>>),
 ) {
     let operator = viscosities
         .as_deref()
@@ -64,6 +67,9 @@ pub fn predict(
     let sums = &*sums;
     let stress = operator.as_ref().map(|_| |i| grid.pair_sum(i, sums));
     explicit_accelerations(&params, &kinds, pressure.as_deref(), stress, &mut accelerations);
+    if let Some(contacts) = contacts.as_deref() {
+        apply_contact_friction(contacts, &velocities, &mut accelerations, clock.dt);
+    }
     apply_velocity_change(
         &mut positions,
         &mut velocities,
@@ -84,7 +90,7 @@ pub fn predict_implicit(
     frictions: Option<Res<WallFrictions>>,
     grips: Option<Res<WallGrips>>,
     // One parameter for two: a system takes at most 16.
-    (solver, interrupt): (Res<ViscousSolver>, Res<Interrupt>),
+    (solver, interrupt, contacts): (Res<ViscousSolver>, Res<Interrupt>, Option<Res<ContactDeficits>>),
     mut scratch: ResMut<ViscousScratch>,
     mut stats: ResMut<ViscousSolveStats>,
     mut warnings: ResMut<Warnings>,
@@ -130,6 +136,9 @@ pub fn predict_implicit(
                 clock.time, solver.tolerance
             ));
         }
+    }
+    if let Some(contacts) = contacts.as_deref() {
+        apply_contact_friction(contacts, &velocities, &mut accelerations, clock.dt);
     }
     apply_velocity_change(
         &mut positions,
