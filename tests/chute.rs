@@ -8,7 +8,7 @@ use crate::one_thread::on_one_thread;
 use crate::watch;
 use talus::particles::{Kind, Kinds, Positions, Velocities};
 use talus::profiles::{layer_errors, rows, uniform_layer};
-use talus::scene::{Block, MuIRegularisation, Probe, Rheology, Side, Slip, Wall, WallModel};
+use talus::scene::{Block, ContactFriction, MuIRegularisation, Probe, Rheology, Side, Slip, Wall, WallModel};
 use talus::systems::output::bottom_pressure::BottomPressure;
 use talus::systems::output::bottom_pressure::BottomPressureSpec;
 use talus::systems::output::depth_profile::DepthProfileSamples;
@@ -578,4 +578,58 @@ fn grains_leave_over_the_outlet() {
             "a grain stayed past the outlet"
         );
     })
+}
+
+/// A film one particle thick on the rough bed of the chute, at rest at the start. Without
+/// contact friction (`solver.contact_friction: Off`) the film at 30 deg dilates as it
+/// slides, its particles' pressure falls to zero, mu(I) gives them no stress, and it
+/// accelerates faster than Coulomb's g (sin theta - mu_s cos theta) (1.69 against
+/// 1.66 m/s^2, measured). With it (`Weight`, `systems/boundaries/contact_friction.rs`) each
+/// touching particle feels at least mu_s times its weight's normal component: the film
+/// accelerates no faster than Coulomb's, measured from 0.1 s to 0.3 s (0.68 m/s^2), and at
+/// 19 deg (tan theta = 0.344 < mu_s = 0.382) it stays at rest.
+#[test]
+fn a_film_one_particle_thick_slides_no_faster_than_coulomb_friction_through_its_weight() {
+    let film = |slope_deg: f64, contact: ContactFriction| {
+        let mut scene = chute(slope_deg, 10.0, 0.2, 0.3);
+        let dl = scene.particle_spacing;
+        scene.blocks = vec![Block::Rectangle {
+            min: (0.0, 0.0),
+            max: (16.0 * dl, dl),
+        }];
+        scene.probes.clear();
+        scene.solver.contact_friction = contact;
+        scene
+    };
+    // The chute's glass beads (MuI's defaults).
+    let mu_s = 0.38186;
+    on_one_thread(|| {
+        let acceleration = |scene: &Scene| {
+            let mut sim = Simulation::new(scene).unwrap();
+            sim.run_until(0.1).unwrap();
+            let early = speeds(&sim).0;
+            sim.run_until(0.3).unwrap();
+            ((speeds(&sim).0 - early) / 0.2, speeds(&sim).1)
+        };
+        let (_, at_rest) = acceleration(&film(19.0, ContactFriction::Weight));
+        let scene = film(30.0, ContactFriction::Weight);
+        let ((with, _), (without, _)) = (
+            acceleration(&scene),
+            acceleration(&film(30.0, ContactFriction::Off)),
+        );
+        let theta = 30f64.to_radians();
+        let coulomb = scene.gravity.magnitude * (theta.sin() - mu_s * theta.cos());
+        println!(
+            "19 deg: largest speed at 0.3 s {at_rest:.2e} m/s; 30 deg: {with:.3} m/s^2 with contact friction, {without:.3} without, Coulomb's {coulomb:.3}"
+        );
+        assert!(at_rest < 1e-3, "19 deg: the film moves at {at_rest:.2e} m/s");
+        assert!(
+            with <= coulomb,
+            "30 deg: the film accelerates at {with:.3} m/s^2, faster than Coulomb's {coulomb:.3}"
+        );
+        assert!(
+            without > coulomb,
+            "30 deg, contact friction off: the film accelerates at {without:.3} m/s^2, no faster than Coulomb's {coulomb:.3}"
+        );
+    });
 }

@@ -131,15 +131,18 @@ fn granular(name: &str, domain: (f64, f64), dl: f64, rheology: &str, blocks: &st
 /// The hard cases, each as (scene, end time).
 fn tall_column() -> (String, f64) {
     // 0.02 m wide, 0.2 m tall, in the middle of a 0.6 m plate, to 2.5 tau_c = 2.5 sqrt(H / g).
-    // Its grains strike the side walls and the column's foot at 1-2 m/s: c0 = 60 m/s, 30
-    // times sqrt(2 g H), keeps those impacts within the bound (the default 19.8 m/s: 4.5 %).
+    // Its grains strike the column's foot at 1-2 m/s, and its front's tip the side walls at
+    // up to 0.85 m/s near the end: c0 = 100 m/s, 100 times that speed as docs/physics.md
+    // asks of impacts, keeps them within the bound (0.34 %, measured; 0.47 % without contact
+    // friction). At 60 m/s one grain of the tip struck the left wall at 1.2 % with contact
+    // friction and 0.71 % without; the default 19.8 m/s gave 4.5 %.
     let text = granular(
         "tall_column",
         (0.6, 0.25),
         0.004,
         "MuI()",
         "Rectangle(min: (0.29, 0.0), max: (0.31, 0.2))",
-        ", sound_speed: Fixed(60.0)",
+        ", sound_speed: Fixed(100.0)",
     );
     (text, 2.5 * (0.2f64 / 9.81).sqrt())
 }

@@ -11,12 +11,11 @@ use talus::validation::{self, Options, Run, Tier, report};
 /// depth by volume comes in steps of 1.9 d, so a front one particle deep is short of 2 d),
 /// and the coarse water column has not come to rest.
 const NOT_MET: &[(&str, &str)] = &[
-    // +4.47 % and -22.5 %.
+    // +4.53 % and -22.5 %.
     ("staron_a0.5", "profile RMS / H_inf"),
     ("staron_a0.5", "runout where 2 d deep"),
-    // +30.5 % and +13.6 %.
+    // +26.3 %.
     ("gerris_a2", "runout where 1 d deep"),
-    ("gerris_a2", "runout where 2 d deep"),
     // 0.0055.
     ("hydrostatic", "largest speed / sqrt(g H) at the end"),
     // +5.24 %, -17.9 %, -17.9 %.

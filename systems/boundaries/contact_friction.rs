@@ -82,7 +82,6 @@ pub fn install(a: &mut Assembly, rheology: &Rheology, setting: ContactFriction) 
         .add(Stage::Stress, "contact friction", contact_deficits);
 }
 
-#[allow(clippy::too_many_arguments)]
 pub fn contact_deficits(
     params: Res<SolverParameters>,
     coefficient: Res<ContactCoefficient>,
@@ -171,4 +170,40 @@ pub fn apply_contact_friction(contacts: &ContactDeficits, u: &[DVec2], a: &mut [
                 *a -= (speed.min(deficit * dt) / (dt * speed)) * slip;
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one(deficit: f64, normal: DVec2) -> ContactDeficits {
+        ContactDeficits {
+            deficits: vec![deficit],
+            normals: vec![normal],
+        }
+    }
+
+    /// The slip along the wall shrinks by D dt; the motion along the normal is untouched.
+    #[test]
+    fn the_slip_shrinks_by_the_deficit_and_the_normal_motion_stays() {
+        let (u, dt) = ([DVec2::new(0.3, -0.1)], 1e-3);
+        let mut a = [DVec2::new(1.0, -9.81)];
+        apply_contact_friction(&one(50.0, DVec2::Y), &u, &mut a, dt);
+        let predicted = u[0] + a[0] * dt;
+        assert!((predicted.x - (0.3 + 1e-3 - 0.05)).abs() < 1e-12, "{predicted}");
+        assert!((predicted.y - (-0.1 - 9.81e-3)).abs() < 1e-12, "{predicted}");
+    }
+
+    /// A deficit larger than the slip over the step stops it, and does not reverse it.
+    #[test]
+    fn a_large_deficit_stops_the_slip_without_reversing_it() {
+        let (u, dt) = ([DVec2::new(-0.02, 0.0)], 1e-3);
+        let mut a = [DVec2::ZERO];
+        let normal = DVec2::new(1.0, 1.0).normalize();
+        apply_contact_friction(&one(1e3, normal), &u, &mut a, dt);
+        let predicted = u[0] + a[0] * dt;
+        let slip = predicted - predicted.dot(normal) * normal;
+        assert!(slip.length() < 1e-15, "slip left: {slip}");
+        assert!((predicted.dot(normal) - u[0].dot(normal)).abs() < 1e-15);
+    }
 }

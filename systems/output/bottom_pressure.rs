@@ -14,7 +14,8 @@
 //!   minus the wall terms of the viscous operator (`systems/motion/viscous_solve.rs`, W_ij
 //!   with the scene's wall model, pair mean, no-slip factor and grip). Their ratio
 //!   tau_b / sigma_b is the bed's apparent friction, which mu(I) sets at mu(I_bed) >= mu_s
-//!   where the material shears over a rough bed.
+//!   where the material shears over a rough bed. The contact friction that tops up the
+//!   pairs' shear under a film (`systems/boundaries/contact_friction.rs`) is not in tau_b.
 //!
 //! The stresses are taken at the sample's velocities and pressures (the end of the step) with
 //! the step's viscosities and neighbour grid, at positions moved by the corrector since.
