@@ -13,10 +13,10 @@
 //! Why. The wall grips the material through the viscous pairs of the rows within r_e of it.
 //! Their shares add up to the rheology's traction eta |eps| under a deep layer; a layer one
 //! particle thick gets 68 % of it (the first row's share on the lattice, 0.676 at r_e = 4 DL
-//! with beta capped at 5), and less where it has sunk towards the wall line. Worse, its
-//! particles are free surface, where p = 0, so mu(I) gives them eta = 0 and the wall pairs
-//! almost no traction at all: a film of grains at the front runs on without friction. Real
-//! grains one layer deep still carry their weight on the floor and stop by Coulomb friction
+//! with beta capped at 5), and less where it has sunk towards the wall line. Worse, a film
+//! that spreads dilates, its pressure falls to zero, mu(I) gives it eta = 0, and the wall
+//! pairs almost no traction at all: a film of grains at the front runs on without friction.
+//! Real grains one layer deep still carry their weight on the floor and stop by Coulomb friction
 //! (the basal law tau_b = mu p_b of depth-averaged granular models, Savage & Hutter 1989,
 //! J. Fluid Mech. 199). D_i adds what the pairs lack up to mu_s times the weight's normal
 //! component, the least friction of grains that slide: under a layer a few particles deep
@@ -24,7 +24,7 @@
 //! gate's particles move, but gates stand upright, where g_n = 0.
 //!
 //! Reads the positions, velocities, viscosities and wall offsets at the step's start (in
-//! `Stage::Stress`, after the rheology); writes `ContactFriction`'s deficits and normals,
+//! `Stage::Stress`, after the rheology); writes `ContactDeficits`' deficits and normals,
 //! which the predictor applies ([`apply_contact_friction`]).
 
 use crate::grid::NeighbourGrid;
