@@ -53,11 +53,14 @@ pub enum ContactFriction {
 }
 
 /// Each material particle's friction deficit D_i (m/s^2; 0 where it touches no wall) and
-/// the normal of the wall it touches, rewritten every step.
+/// the normal of the wall it touches, rewritten every step; and the running count of the
+/// boundary particles in cell order (`NeighbourGrid::count_flagged`), so that a particle
+/// with none among its candidates skips its pairs.
 #[derive(Resource, Default)]
 pub struct ContactDeficits {
     pub deficits: Vec<f64>,
     pub normals: Vec<DVec2>,
+    boundary: Vec<u32>,
 }
 
 /// The friction coefficient of the contacts: the material's mu_s.
@@ -77,6 +80,7 @@ pub fn install(a: &mut Assembly, rheology: &Rheology, setting: ContactFriction) 
     a.world.insert_resource(ContactDeficits {
         deficits: vec![0.0; a.particles],
         normals: vec![DVec2::ZERO; a.particles],
+        boundary: Vec::with_capacity(a.particles + 1),
     });
     a.schedule
         .add(Stage::Stress, "contact friction", contact_deficits);
@@ -110,9 +114,15 @@ pub fn contact_deficits(
     .for_scene(&params, None);
     let no_slip = |j: usize| frictions.as_ref().is_none_or(|f| f[j] == f64::INFINITY);
     let n = kinds.len();
-    let ContactDeficits { deficits, normals } = &mut *contacts;
+    let ContactDeficits {
+        deficits,
+        normals,
+        boundary,
+    } = &mut *contacts;
     deficits.truncate(n);
     normals.truncate(n);
+    grid.count_flagged(boundary, |j| kinds[j] != Kind::Material);
+    let boundary = &*boundary;
     deficits
         .par_iter_mut()
         .zip(normals.par_iter_mut())
@@ -120,7 +130,7 @@ pub fn contact_deficits(
         .with_min_len(CHUNK)
         .for_each(|(i, (deficit, normal))| {
             *deficit = 0.0;
-            if kinds[i] != Kind::Material {
+            if kinds[i] != Kind::Material || !grid.any_flagged_candidate(positions[i], boundary) {
                 return;
             }
             let ui = velocities[i];
@@ -180,6 +190,7 @@ mod tests {
         ContactDeficits {
             deficits: vec![deficit],
             normals: vec![normal],
+            boundary: Vec::new(),
         }
     }
 
