@@ -32,7 +32,7 @@ use crate::parameters::SolverParameters;
 use crate::particles::{Kind, Kinds, Positions, Velocities, Viscosities, WallFrictions, WallOffsets};
 use crate::schedule::{Assembly, Stage};
 use crate::systems::CHUNK;
-use crate::systems::motion::viscous_solve::ViscousOperator;
+use crate::systems::motion::viscous_solve::{ViscousOperator, height_above_wall_line};
 use crate::systems::stress::Rheology;
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -147,7 +147,7 @@ pub fn contact_deficits(
                 }
                 // i's height above j's wall line, and how hard its weight presses on it.
                 let e = offset / behind;
-                let (above, g_n) = ((-rij - offset).dot(e), -g.dot(e));
+                let (above, g_n) = (height_above_wall_line(rij, offset, behind), -g.dot(e));
                 if above < dl && g_n > pressing.0 {
                     pressing = (g_n, e);
                 }

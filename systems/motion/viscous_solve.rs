@@ -110,4 +110,6 @@ mod stored_rows;
 mod test_cloud;
 
 pub use conjugate_gradients::{ViscousScratch, ViscousSolveStats, ViscousSolver, solve, store_rows};
-pub use operator::{MAX_NO_SLIP_FACTOR, ViscousOperator, WallFriction, no_slip_factor};
+pub use operator::{
+    MAX_NO_SLIP_FACTOR, ViscousOperator, WallFriction, height_above_wall_line, no_slip_factor,
+};

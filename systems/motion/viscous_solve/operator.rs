@@ -191,6 +191,14 @@ fn wall_pair_viscosity(walls_hold_stress: bool, mean: ViscosityMean, eta_i: f64,
     }
 }
 
+/// The height of material particle i above the wall line of boundary particle j, along the
+/// wall's normal offset / |offset| (`behind` = |offset| > 0), with r_ij = r_j - r_i and
+/// `offset` the vector from j to its wall line.
+#[inline(always)]
+pub fn height_above_wall_line(rij: DVec2, offset: DVec2, behind: f64) -> f64 {
+    (-rij - offset).dot(offset) / behind
+}
+
 /// Largest no-slip factor beta (Morris, Fox & Zhu 1997, J. Comput. Phys. 136).
 pub const MAX_NO_SLIP_FACTOR: f64 = 5.0;
 
@@ -204,8 +212,7 @@ pub fn no_slip_factor(rij: DVec2, offset: DVec2) -> f64 {
     if behind == 0.0 {
         return 1.0;
     }
-    // Height of i above the wall line, along the wall's normal offset / |offset|.
-    let above = (-rij - offset).dot(offset) / behind;
+    let above = height_above_wall_line(rij, offset, behind);
     if above * MAX_NO_SLIP_FACTOR <= above + behind {
         MAX_NO_SLIP_FACTOR
     } else {
